@@ -1,0 +1,47 @@
+"""ament_python package snn_nav: the SNN core, the simulator and their ROS 2 nodes."""
+from pathlib import Path
+
+from setuptools import setup
+
+PACKAGE = 'snn_nav'
+HERE = Path(__file__).parent
+
+
+def version():
+    """The one version string, kept in snn_nav/__init__.py."""
+    for line in (HERE / 'snn_nav' / '__init__.py').read_text().splitlines():
+        if line.startswith('__version__'):
+            return line.split('=')[1].strip().strip("'\"")
+    raise RuntimeError('snn_nav/__init__.py has no __version__')
+
+
+def share(folder, pattern):
+    """A data_files entry installing HERE/folder/pattern under share/snn_nav/<folder>."""
+    files = sorted(str(p.relative_to(HERE)) for p in (HERE / folder).glob(pattern))
+    return (f'share/{PACKAGE}/{folder}', files)
+
+
+CONSOLE_SCRIPTS = [
+    'snn-nav = snn_nav.cli:main',
+]
+
+setup(
+    name=PACKAGE,
+    version=version(),
+    packages=['snn_nav', 'snn_nav.nodes', 'sim_node'],
+    package_data={'sim_node': ['scenarios/*.yaml'], 'snn_nav': ['presets/*.yaml']},
+    data_files=[
+        ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
+        (f'share/{PACKAGE}', ['package.xml']),
+        share('sim_node/scenarios', '*.yaml'),
+        share('config', '*.yaml'),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=False,
+    maintainer='snn_nav developers',
+    maintainer_email='snn-nav@example.com',
+    description='Spiking neural network collision avoidance with reward-modulated STDP',
+    license='Apache-2.0',
+    python_requires='>=3.11',
+    entry_points={'console_scripts': CONSOLE_SCRIPTS},
+)

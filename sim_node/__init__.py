@@ -1,0 +1,1 @@
+"""The simulated world: pymunk arena, robot, sensors and scenarios (no ROS here)."""

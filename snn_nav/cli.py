@@ -1,0 +1,122 @@
+"""The `snn-nav` command line: argument parsing only; each subcommand calls the core.
+
+Every handler is named as 'module:function' and imported only when its subcommand
+runs, so `snn-nav --help` stays fast and a subcommand pulls in only what it needs.
+"""
+import argparse
+import importlib
+import sys
+
+from snn_nav import __version__
+
+METHODS = ('Q', 'S1', 'S2', 'S3', 'S4')
+
+
+def _handler(target):
+    """Resolve 'module:function' lazily and call it with the parsed arguments."""
+    def run(args):
+        module, function = target.split(':')
+        return getattr(importlib.import_module(module), function)(args)
+    return run
+
+
+def _add_scenario(sub):
+    scenario = sub.add_parser('scenario', help='inspect scenarios')
+    scenario_sub = scenario.add_subparsers(dest='scenario_command', metavar='ACTION', required=True)
+    show = scenario_sub.add_parser('show', help='draw a scenario (and optionally a run) to PNG')
+    show.add_argument('scenario', help='scenario number (1), name (scenario1) or YAML path')
+    show.add_argument('--out', required=True, help='PNG file to write')
+    show.add_argument('--run', help='a result.json whose trajectories to draw over the map')
+    show.set_defaults(handler=_handler('snn_nav.plots:cli_scenario_show'))
+
+
+def _add_run(sub):
+    run = sub.add_parser('run', help='one learning + testing session in one process')
+    run.add_argument('--method', choices=METHODS, required=True)
+    run.add_argument('--scenario', required=True, help='1, 2, 3, a name or a YAML path')
+    run.add_argument('--seed', type=int, default=0)
+    run.add_argument('--learn', type=int, help='learning trials (default: the paper\'s count)')
+    run.add_argument('--test', type=int, help='testing trials (default: the paper\'s count)')
+    run.add_argument('--config', help='YAML overriding the preset\'s open parameters')
+    run.add_argument('--out', default='runs/latest', help='output folder (result.json, figures)')
+    run.add_argument('--no-figures', action='store_true', help='write result.json only')
+    run.set_defaults(handler=_handler('snn_nav.experiment:cli_run'))
+
+
+def _add_reproduce(sub):
+    rep = sub.add_parser('reproduce', help='the paper\'s comparison over many seeds')
+    rep.add_argument('--seeds', type=int, default=10, help='seeds 0..K-1')
+    rep.add_argument('--first-seed', type=int, default=0)
+    rep.add_argument('--workers', type=int, default=2)
+    rep.add_argument('--methods', nargs='+', choices=METHODS, default=list(METHODS))
+    rep.add_argument('--scenarios', nargs='+', default=['1', '2', '3'])
+    rep.add_argument('--out', default='runs/reproduce')
+    rep.add_argument('--quick', action='store_true', help='smoke size, for tests')
+    rep.add_argument('--figures', action='store_true', help='per-run figures too')
+    rep.add_argument('--ablation', choices=('routing', 'k'), help='run an ablation instead')
+    rep.add_argument('--scheduler', help='Dask scheduler address (default: local process pool)')
+    rep.set_defaults(handler=_handler('snn_nav.reproduce:cli_reproduce'))
+
+
+def _add_tune(sub):
+    tune = sub.add_parser('tune', help='search the open parameters with Optuna')
+    tune.add_argument('--method', choices=METHODS, default='S4')
+    tune.add_argument('--scenario', default='2')
+    tune.add_argument('--trials', type=int, default=20)
+    tune.add_argument('--seeds', type=int, default=3, help='tuning seeds per trial')
+    tune.add_argument('--first-seed', type=int, default=1000, help='disjoint from reported seeds')
+    tune.add_argument('--storage', help='SQLAlchemy URL (default: sqlite file in --out)')
+    tune.add_argument('--study', help='study name (default: tune-METHOD-scenarioS)')
+    tune.add_argument('--scheduler', help='Dask scheduler address')
+    tune.add_argument('--out', default='runs/tune')
+    tune.set_defaults(handler=_handler('snn_nav.tune:cli_tune'))
+
+
+def _add_bench(sub):
+    bench = sub.add_parser('bench', help='real-time factor of the SNN engine (and of ROS)')
+    bench.add_argument('--seconds', type=float, default=20.0, help='simulated seconds')
+    bench.add_argument('--ros', action='store_true',
+                       help='ROS-in-the-loop time over in-process time for one S4 session')
+    bench.add_argument('--no-brian2', action='store_true', help='skip the Brian2 comparison')
+    bench.add_argument('--json', help='write the figures to this JSON file')
+    bench.set_defaults(handler=_handler('snn_nav.bench:cli_bench'))
+
+
+def _add_analyze(sub):
+    analyze = sub.add_parser('analyze', help='trials, SR, N_mv and figures from an MCAP bag')
+    analyze.add_argument('bag')
+    analyze.add_argument('--out', default='runs/analysis')
+    analyze.set_defaults(handler=_handler('snn_nav.analysis:cli_analyze'))
+
+
+def _add_replay(sub):
+    replay = sub.add_parser('replay', help='republish an MCAP bag onto its topics')
+    replay.add_argument('bag')
+    replay.add_argument('--rate', type=float, default=1.0)
+    replay.add_argument('--topics', nargs='+')
+    replay.set_defaults(handler=_handler('snn_nav.replay:cli_replay'))
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(
+        prog='snn-nav',
+        description='Spiking neural network collision avoidance with reward-modulated STDP.')
+    parser.add_argument('--version', action='version', version=f'snn-nav {__version__}')
+    sub = parser.add_subparsers(dest='command', metavar='COMMAND')
+    for add in (_add_scenario, _add_run, _add_reproduce, _add_tune, _add_bench,
+                _add_analyze, _add_replay):
+        add(sub)
+    return parser
+
+
+def main(argv=None):
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return 0
+    return args.handler(args) or 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,28 @@
+"""One integer seed per session, split into independent streams (SPEC 9).
+
+Each consumer owns its stream (the world, the network, the policy), so one process
+and the ROS stack, where each node builds only its own, draw the same numbers.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+STREAMS = ('world', 'network', 'policy')
+
+
+@dataclass(frozen=True)
+class SessionStreams:
+    world: np.random.Generator
+    network: np.random.Generator
+    policy: np.random.Generator
+
+
+def session_streams(seed):
+    """The three generators of session `seed`, always spawned in the order of STREAMS."""
+    children = np.random.SeedSequence(int(seed)).spawn(len(STREAMS))
+    return SessionStreams(*(np.random.default_rng(child) for child in children))
+
+
+def stream(seed, name):
+    """Only the generator `name` of session `seed` (what a single node needs)."""
+    return getattr(session_streams(seed), name)
