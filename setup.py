@@ -23,6 +23,7 @@ def share(folder, pattern):
 
 CONSOLE_SCRIPTS = [
     'snn-nav = snn_nav.cli:main',
+    'recorder_node = snn_nav.nodes.recorder:main',
 ]
 
 setup(

@@ -18,7 +18,7 @@ class Arena:
     """The static pymunk space of one scenario, built once and only queried after.
 
     obstacles: objects with `make_shape(body) -> pymunk.Shape` (the scenario's types);
-    target: the same, for the target box. `labelled_obstacles` pairs each blocking
+    target: the same, for the target box. `walls` and `obstacles` pair each blocking
     shape with the scenario field that made it, for error messages.
     """
 
@@ -27,15 +27,19 @@ class Arena:
         self.height_px = float(height_px)
         self.space = pymunk.Space()
         body = self.space.static_body
-        self.labelled_obstacles = [(f'the arena wall ({side})', shape)
-                                   for side, shape in self._walls(body)]
-        self.labelled_obstacles += [(f'obstacles[{index}]', obstacle.make_shape(body))
-                                    for index, obstacle in enumerate(obstacles)]
-        for _, shape in self.labelled_obstacles:
+        self.walls = [(f'the arena wall ({side})', shape) for side, shape in self._walls(body)]
+        self.obstacles = [(f'obstacles[{index}]', obstacle.make_shape(body))
+                          for index, obstacle in enumerate(obstacles)]
+        for _, shape in self.blocking:
             shape.filter = pymunk.ShapeFilter(categories=OBSTACLE)
         self.target_shape = target.make_shape(body)
         self.target_shape.filter = pymunk.ShapeFilter(categories=TARGET)
-        self.space.add(*(shape for _, shape in self.labelled_obstacles), self.target_shape)
+        self.space.add(*(shape for _, shape in self.blocking), self.target_shape)
+
+    @property
+    def blocking(self):
+        """(label, shape) of everything the robot must not touch: walls, then obstacles."""
+        return self.walls + self.obstacles
 
     def _walls(self, body):
         w, h, t = self.width_px, self.height_px, WALL_THICKNESS_PX
@@ -46,4 +50,4 @@ class Arena:
 
     def obstacle_clearance_px(self, point_px):
         """Distance from a point to the nearest wall or obstacle (negative inside one)."""
-        return min(shape.point_query(point_px).distance for _, shape in self.labelled_obstacles)
+        return min(shape.point_query(point_px).distance for _, shape in self.blocking)

@@ -67,7 +67,11 @@ def _add_tune(sub):
     tune.add_argument('--first-seed', type=int, default=1000, help='disjoint from reported seeds')
     tune.add_argument('--storage', help='SQLAlchemy URL (default: sqlite file in --out)')
     tune.add_argument('--study', help='study name (default: tune-METHOD-scenarioS)')
-    tune.add_argument('--scheduler', help='Dask scheduler address')
+    tune.add_argument('--learn', type=int, help='learning trials per session (default: paper)')
+    tune.add_argument('--test', type=int, help='testing trials per session (default: paper)')
+    tune.add_argument('--workers', type=int, default=1,
+                      help='local processes for a trial\'s seeds (without --scheduler)')
+    tune.add_argument('--scheduler', help='Dask scheduler address (default: local)')
     tune.add_argument('--out', default='runs/tune')
     tune.set_defaults(handler=_handler('snn_nav.tune:cli_tune'))
 
@@ -86,6 +90,9 @@ def _add_analyze(sub):
     analyze = sub.add_parser('analyze', help='trials, SR, N_mv and figures from an MCAP bag')
     analyze.add_argument('bag')
     analyze.add_argument('--out', default='runs/analysis')
+    analyze.add_argument('--movement-threshold-deg', type=float,
+                         help='|theta| above which a step is a steering movement, as the run '
+                              'was configured (default: the presets\' 1.0)')
     analyze.set_defaults(handler=_handler('snn_nav.analysis:cli_analyze'))
 
 

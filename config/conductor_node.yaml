@@ -1,0 +1,22 @@
+# conductor_node: Runs the learning and testing trials of one session and writes result.json.
+# Load with: conductor_node --ros-args --params-file config/conductor_node.yaml
+conductor:
+  ros__parameters:
+    # Q | S1 | S2 | S3 | S4 (picks the controller node)
+    method: S4
+    # scenario number, name or YAML path (as given to sim_node)
+    scenario: '1'
+    # YAML of overrides, as given to the controller (empty: none)
+    config: ''
+    # session seed (recorded in result.json)
+    seed: 0
+    # learning trials (-1: the paper's count)
+    learn: -1
+    # testing trials (-1: the paper's count)
+    test: -1
+    # folder for result.json (empty: log only)
+    out: ''
+    # sim time of one control step (s), as the sim's
+    control_period_s: 1.0
+    # name of a recorder node to wait for: trial 1 resumes only once it subscribes every per-step topic (empty: none)
+    recorder: ''

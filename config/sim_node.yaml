@@ -1,0 +1,24 @@
+# sim_node: The simulated robot and arena of one scenario, on ROS topics.
+# Load with: sim_node --ros-args --params-file config/sim_node.yaml
+sim:
+  ros__parameters:
+    # scenario number (1), name (scenario1) or YAML path
+    scenario: '1'
+    # session seed; the world draws start poses from its world stream
+    seed: 0
+    # lockstep: one step per /cmd_vel; realtime: wall clock
+    mode: lockstep
+    # sim time of one control step (s)
+    control_period_s: 1.0
+    # start circle choice: random | alternate (changeable while running)
+    start_schedule: random
+    # control steps before a trial times out
+    step_limit: 400
+    # start the next trial right after an outcome (changeable while running)
+    auto_reset: true
+    # hold the world; a command received meanwhile waits (changeable while running)
+    paused: false
+    # republish the awaited step this often (s)
+    republish_period_s: 0.5
+    # realtime: hold still after this long without a command (s)
+    watchdog_timeout_s: 2.0

@@ -1,0 +1,18 @@
+# snn_controller_node: The SNN (S1-S4) controller: sensors and /reward in, /cmd_vel out.
+# Load with: snn_controller_node --ros-args --params-file config/snn_controller_node.yaml
+snn_controller:
+  ros__parameters:
+    # SNN preset: S1 | S2 | S3 | S4
+    method: S4
+    # YAML of overrides of the preset's open parameters (empty: none)
+    config: ''
+    # session seed; the agent draws from its own stream of it
+    seed: 0
+    # plasticity / exploration on; applies from the next trial (changeable while running)
+    learning: true
+    # .npz to load at start if it exists and save at each trial end
+    checkpoint: ''
+    # sim time of one control step (s): angular.z = -radians(theta) / period
+    control_period_s: 1.0
+    # reliable (lockstep) | sensor_data (best effort, for a real robot's scan)
+    sensor_qos: reliable

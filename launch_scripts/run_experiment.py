@@ -1,0 +1,15 @@
+#!/usr/bin/env python3
+"""Run one session over ROS 2: sim, controller, reward node and conductor as processes.
+
+  run_experiment.py --method S4 --scenario 1 --seed 0 [--learn K] [--test T]
+                    [--out DIR] [--record FILE.mcap] [--isolated]
+
+Writes DIR/result.json (the same as `snn-nav run`) and DIR/agent.npz; exits non-zero,
+naming the node, if any node dies. See snn_nav/launch.py and docs/ros.md.
+"""
+import sys
+
+from snn_nav.launch import main
+
+if __name__ == '__main__':
+    sys.exit(main())

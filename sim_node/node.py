@@ -1,0 +1,205 @@
+"""sim_node: the World behind ROS topics, stepped in lockstep or on the wall clock.
+
+Each step k (every new observation, the first of a trial included) is stamped
+k * control_period_s of sim time and published as /ultrasonic, /target/distance,
+/target/angle, /odom (pose, and the motion that led there), /clock and /trial/outcome
+(a stamped DiagnosticArray: outcome, trial, step). /scenario/map holds the scenario
+YAML, latched.
+
+lockstep: the world advances one step per /cmd_vel, as fast as the controller
+answers. Until a command comes, the current step is republished (same stamp) every
+republish_period_s, so a client that joins late never waits forever; a client must
+answer each stamp once. Only running steps take a command; a command that arrives
+while none is awaited is ignored with a warning.
+realtime: the world steps every control_period_s with the latest command. Watchdog:
+when no command has come for watchdog_timeout_s (or none yet this trial), the world
+holds still (the robot stops, sim time stops) and the step is republished until
+commands resume.
+After an outcome the next trial starts at once when auto_reset is true; otherwise it
+waits for the reset service (std_srvs/Trigger on /sim/reset), which starts a new trial
+at any time. `paused` (changeable) holds the world: a command received while paused
+is applied on resume. The sim never exits on its own.
+"""
+import math
+import sys
+from pathlib import Path
+
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Twist, Vector3Stamped
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import SetParametersResult
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import LaserScan, Range
+from std_msgs.msg import String
+from std_srvs.srv import Trigger
+
+from sim_node.observation import PX_PER_M
+from sim_node.scenario import SCHEDULES, load_scenario
+from sim_node.world import STEP_LIMIT, Outcome, World
+from snn_nav.nodes import messages as m
+from snn_nav.nodes.runtime import BaseNode, Param, main as run_node
+from snn_nav.seeds import stream
+
+MODES = ('lockstep', 'realtime')
+
+
+class SimNode(BaseNode):
+    """The simulated robot and arena of one scenario, on ROS topics."""
+    EXECUTABLE = 'sim_node'
+    PARAMETERS = (
+        Param('scenario', '1', 'scenario number (1), name (scenario1) or YAML path'),
+        Param('seed', 0, 'session seed; the world draws start poses from its world stream'),
+        Param('mode', 'lockstep', 'lockstep: one step per /cmd_vel; realtime: wall clock'),
+        Param('control_period_s', 1.0, 'sim time of one control step (s)'),
+        Param('start_schedule', 'random', 'start circle choice: random | alternate',
+              dynamic=True),
+        Param('step_limit', STEP_LIMIT, 'control steps before a trial times out'),
+        Param('auto_reset', True, 'start the next trial right after an outcome',
+              dynamic=True),
+        Param('paused', False, 'hold the world; a command received meanwhile waits',
+              dynamic=True),
+        Param('republish_period_s', 0.5, 'republish the awaited step this often (s)'),
+        Param('watchdog_timeout_s', 2.0, 'realtime: hold still after this long without '
+              'a command (s)'),
+    )
+
+    def __init__(self):
+        super().__init__(m.SIM_NODE)
+        p = self.params
+        if p['mode'] not in MODES:
+            raise ValueError(f'parameter mode must be one of {MODES}, got {p["mode"]!r}')
+        self._check_schedule(p['start_schedule'])
+        self.period_s = float(p['control_period_s'])
+        self.period_ns = m.period_ns(self.period_s)
+        self.scenario = load_scenario(p['scenario'])
+        self.world = World(self.scenario, stream(p['seed'], 'world'),
+                           step_limit=int(p['step_limit']))
+        self.speed_m_s = self.world.step_px / PX_PER_M / self.period_s
+        self.step_index = -1          # global step counter: stamps are step_index * period
+        self.trial = 0
+        self.awaiting_command = False
+        self.held_theta_deg = None    # lockstep: a command received while paused
+        self.latest_command = None    # realtime: (theta_deg, wall time ns)
+        self._current = ()            # the messages of the current step, for republishing
+
+        self.pub = {topic: self.create_publisher(kind, topic, m.STREAM_QOS) for topic, kind in (
+            (m.ULTRASONIC, LaserScan), (m.TARGET_DISTANCE, Range),
+            (m.TARGET_ANGLE, Vector3Stamped), (m.ODOM, Odometry),
+            (m.TRIAL_OUTCOME, DiagnosticArray))}
+        self.clock_pub = self.create_publisher(Clock, m.CLOCK, m.STREAM_QOS)
+        map_pub = self.create_publisher(String, m.SCENARIO_MAP, m.LATCHED_QOS)
+        map_pub.publish(String(data=Path(self.scenario.source).read_text()))
+        self.create_subscription(Twist, m.CMD_VEL, self._on_command, m.STREAM_QOS)
+        self.create_service(Trigger, m.RESET_SERVICE, self._on_reset)
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._parameters_set)
+        self.create_timer(float(p['republish_period_s']), self._republish)
+        if p['mode'] == 'realtime':
+            self.create_timer(self.period_s, self._realtime_step)
+        self.begin_trial()
+        self.get_logger().info(f'{self.scenario.name}, seed {p["seed"]}, {p["mode"]}, '
+                               f'{self.period_s:g} s per step')
+
+    @staticmethod
+    def _check_schedule(schedule):
+        if schedule not in SCHEDULES:
+            raise ValueError(f'parameter start_schedule must be one of {SCHEDULES}, '
+                             f'got {schedule!r}')
+
+    def _validate_parameters(self, params):
+        for param in params:
+            if param.name == 'start_schedule' and param.value not in SCHEDULES:
+                return SetParametersResult(successful=False,
+                                           reason=f'start_schedule must be one of {SCHEDULES}')
+        return SetParametersResult(successful=True)
+
+    def _parameters_set(self, params):
+        for param in params:
+            self.params[param.name] = param.value
+        if not self.params['paused'] and self.held_theta_deg is not None:
+            theta_deg, self.held_theta_deg = self.held_theta_deg, None
+            self.advance(theta_deg)
+
+    # --- trials and steps -------------------------------------------------------------
+    def begin_trial(self):
+        self.trial += 1
+        self.latest_command = None
+        self.held_theta_deg = None
+        self.publish_step(self.world.reset(self.params['start_schedule']), Outcome.RUNNING, 0.0)
+
+    def advance(self, theta_deg):
+        """One world step, its publication, and the next trial if this one ended."""
+        obs, outcome = self.world.step(theta_deg)
+        applied_deg = max(-self.world.max_steer_deg, min(self.world.max_steer_deg, theta_deg))
+        self.publish_step(obs, outcome, applied_deg)
+        if outcome is not Outcome.RUNNING:
+            self.get_logger().info(f'trial {self.trial}: {outcome.value} after '
+                                   f'{self.world.steps} steps')
+            if self.params['auto_reset']:
+                self.begin_trial()
+
+    def publish_step(self, obs, outcome, theta_deg):
+        self.step_index += 1
+        stamp_ns = self.step_index * self.period_ns
+        scan, distance, angle = m.observation_messages(obs, stamp_ns)
+        odom = m.odom_message(self.world.pose, theta_deg, self.speed_m_s, self.period_s,
+                              stamp_ns)
+        event = m.trial_event_message(m.TrialEvent(self.trial, self.world.steps,
+                                                   outcome.value), stamp_ns)
+        self._current = ((m.ODOM, odom), (m.TRIAL_OUTCOME, event), (m.TARGET_DISTANCE, distance),
+                         (m.TARGET_ANGLE, angle), (m.ULTRASONIC, scan))
+        self.awaiting_command = outcome is Outcome.RUNNING
+        self.clock_pub.publish(Clock(clock=m.time_msg(stamp_ns)))
+        self._publish_current()
+
+    def _publish_current(self):
+        for topic, msg in self._current:
+            self.pub[topic].publish(msg)
+
+    def _republish(self):
+        if self.awaiting_command:
+            self._publish_current()
+
+    # --- inputs -------------------------------------------------------------------------
+    def _on_command(self, twist):
+        theta_deg = m.theta_from_angular_z(twist.angular.z, self.period_s)
+        if not math.isfinite(theta_deg):
+            self.get_logger().warning(f'ignored a command with angular.z={twist.angular.z}')
+            return
+        if self.params['mode'] == 'realtime':
+            self.latest_command = (theta_deg, self.get_clock().now().nanoseconds)
+            return
+        if not self.awaiting_command or self.held_theta_deg is not None:
+            self.get_logger().warning('ignored a command: no step is awaiting one (answer '
+                                      'each stamp once)')
+            return
+        if self.params['paused']:
+            self.held_theta_deg = theta_deg
+            return
+        self.awaiting_command = False
+        self.advance(theta_deg)
+
+    def _realtime_step(self):
+        if self.params['paused'] or not self.awaiting_command:
+            return
+        timeout_ns = self.params['watchdog_timeout_s'] * 1e9
+        now_ns = self.get_clock().now().nanoseconds
+        if self.latest_command is None or now_ns - self.latest_command[1] > timeout_ns:
+            self.get_logger().warning('watchdog: no recent command, holding still',
+                                      throttle_duration_sec=5.0)
+            return
+        self.advance(self.latest_command[0])
+
+    def _on_reset(self, request, response):
+        self.begin_trial()
+        response.success = True
+        response.message = f'trial {self.trial} started'
+        return response
+
+
+def main(argv=None):
+    return run_node(SimNode, argv)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

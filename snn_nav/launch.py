@@ -1,0 +1,190 @@
+"""Start one session's ROS stack, supervise it, stop it cleanly: a plain Python launcher.
+
+(No `launch` package exists as a wheel.) Each node runs as its own process with its
+parameter file from config/ and the session's values on top. The launcher owns their
+lifetimes: when the conductor finishes, the rest is stopped (SIGINT, then SIGTERM,
+then SIGKILL, each after a grace period) and its exit code returned; when any other
+node dies first, the rest is stopped and the launcher exits non-zero naming it.
+--isolated re-runs the whole stack in a fresh loopback-only network namespace.
+"""
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from sim_node.scenario import load_scenario
+from snn_nav import isolation
+from snn_nav.cli import METHODS
+from snn_nav.experiment import session_phases
+
+NODE_MODULES = {
+    'sim': 'sim_node.node', 'reward': 'snn_nav.nodes.reward',
+    'snn_controller': 'snn_nav.nodes.controller', 'qlearning': 'snn_nav.nodes.qlearning',
+    'conductor': 'snn_nav.nodes.conductor', 'recorder': 'snn_nav.nodes.recorder',
+}
+PARAMS_FILES = {'sim': 'sim_node.yaml', 'reward': 'reward_node.yaml',
+                'snn_controller': 'snn_controller_node.yaml',
+                'qlearning': 'qlearning_node.yaml', 'conductor': 'conductor_node.yaml'}
+STOP_GRACE_S = 10.0
+POLL_S = 0.05
+
+
+def config_dir():
+    """config/ of the source tree, else share/snn_nav/config of an installed package."""
+    source = Path(__file__).resolve().parents[1] / 'config'
+    if source.is_dir():
+        return source
+    from ament_index_python.packages import get_package_share_directory
+    return Path(get_package_share_directory('snn_nav')) / 'config'
+
+
+def first_trial_settings(method, scenario, n_learn, n_test):
+    """(start schedule, learning) of the session's first trial: what the stack starts with."""
+    for _, count, schedule, learning in session_phases(load_scenario(scenario), method,
+                                                       n_learn, n_test):
+        if count:
+            return schedule, learning
+    return 'random', True
+
+
+def ros_value(value):
+    """A -p value that ROS parses back to the same type (strings quoted: '1' stays text)."""
+    if isinstance(value, bool):
+        return str(value).lower()
+    if isinstance(value, str):
+        return "'" + value.replace("'", "''") + "'"
+    return str(value)
+
+
+def node_command(name, params, extra_args=()):
+    """argv of node `name` with its parameter file and `params` on top."""
+    argv = [sys.executable, '-m', NODE_MODULES[name], *extra_args, '--ros-args']
+    if name in PARAMS_FILES:
+        argv += ['--params-file', str(config_dir() / PARAMS_FILES[name])]
+    for key, value in params.items():
+        argv += ['-p', f'{key}:={ros_value(value)}']
+    return argv
+
+
+def stack_commands(args):
+    """{node name: argv} of the whole stack for one session."""
+    out = Path(args.out)
+    schedule, learning = first_trial_settings(args.method, args.scenario, args.learn, args.test)
+    common = {'seed': args.seed, 'control_period_s': args.control_period_s}
+    config = {'config': str(Path(args.config).resolve())} if args.config else {}
+    controller = 'qlearning' if args.method == 'Q' else 'snn_controller'
+    controller_params = {**common, **config, 'learning': learning,
+                         'checkpoint': str(out / 'agent.npz')}
+    if args.method != 'Q':
+        controller_params['method'] = args.method
+    commands = {
+        'sim': node_command('sim', {**common, 'scenario': args.scenario, 'paused': True,
+                                    'start_schedule': schedule, 'auto_reset': False,
+                                    'step_limit': args.step_limit}),
+        controller: node_command(controller, controller_params),
+        'conductor': node_command('conductor', {
+            **common, **config, 'method': args.method, 'scenario': args.scenario,
+            'learn': -1 if args.learn is None else args.learn,
+            'test': -1 if args.test is None else args.test, 'out': str(out),
+            'recorder': 'recorder' if args.record else ''}),
+    }
+    if args.method != 'Q':
+        commands['reward'] = node_command('reward', {**config, 'method': args.method,
+                                                     'added_latency_s': args.reward_latency_s})
+    if args.record:
+        commands['recorder'] = node_command('recorder', {}, ['--output', args.record])
+    return commands
+
+
+def stop(processes, names):
+    """SIGINT each process group, then SIGTERM, then SIGKILL; returns {name: exit code}."""
+    codes = {}
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+        running = [name for name in names if processes[name].poll() is None]
+        for name in running:
+            try:
+                os.killpg(processes[name].pid, sig)
+            except ProcessLookupError:
+                pass
+        deadline = time.monotonic() + STOP_GRACE_S
+        for name in running:
+            try:
+                processes[name].wait(max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                if sig == signal.SIGKILL:
+                    processes[name].wait()
+    for name in names:
+        codes[name] = processes[name].wait()
+    return codes
+
+
+def supervise(commands, finisher='conductor', last=('recorder',)):
+    """Run every command until `finisher` exits or another one dies; the exit code."""
+    processes = {}
+    order = [name for name in commands if name not in last] + [n for n in last if n in commands]
+    try:
+        for name, argv in commands.items():
+            processes[name] = subprocess.Popen(argv, start_new_session=True)
+            print(f'run_experiment: started {name} (pid {processes[name].pid})', file=sys.stderr,
+                  flush=True)
+        while True:
+            for name, process in processes.items():
+                code = process.poll()
+                if code is None:
+                    continue
+                if name == finisher and code == 0:
+                    stop(processes, order)
+                    return 0
+                print(f'run_experiment: node {name!r} exited with code {code}; stopping '
+                      f'the stack', file=sys.stderr)
+                stop(processes, order)
+                return code if code > 0 else 1
+            time.sleep(POLL_S)
+    except KeyboardInterrupt:
+        print('run_experiment: interrupted; stopping the stack', file=sys.stderr)
+        stop(processes, [name for name in order if name in processes])
+        return 130
+    finally:
+        stop(processes, [name for name in order if name in processes])
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(
+        prog='run_experiment', description='One learning + testing session over ROS 2 '
+        '(the same result.json as `snn-nav run`).')
+    parser.add_argument('--method', choices=METHODS, required=True)
+    parser.add_argument('--scenario', required=True, help='1, 2, 3, a name or a YAML path')
+    parser.add_argument('--seed', type=int, default=0)
+    parser.add_argument('--learn', type=int, help='learning trials (default: the paper\'s)')
+    parser.add_argument('--test', type=int, help='testing trials (default: the paper\'s)')
+    parser.add_argument('--config', help='YAML overriding the preset\'s open parameters')
+    parser.add_argument('--out', default='runs/ros-latest', help='folder for result.json')
+    parser.add_argument('--record', metavar='FILE.mcap', help='record every topic to a bag')
+    parser.add_argument('--isolated', action='store_true',
+                        help='run the stack in a fresh loopback-only network namespace')
+    parser.add_argument('--step-limit', type=int, default=400,
+                        help='control steps before a trial times out')
+    parser.add_argument('--control-period-s', type=float, default=1.0,
+                        help='sim time of one control step (s)')
+    parser.add_argument('--reward-latency-s', type=float, default=0.0,
+                        help='delay the reward node adds per step (lockstep fault injection)')
+    return parser
+
+
+def main(argv=None):
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = build_parser().parse_args(argv)
+    if args.isolated and os.environ.get(isolation.INSIDE_MARK) != '1':
+        inner = [sys.executable, '-m', 'snn_nav.launch',
+                 *[arg for arg in argv if arg != '--isolated']]
+        return subprocess.call(isolation.isolated_command(inner), env=isolation.isolated_env())
+    Path(args.out).mkdir(parents=True, exist_ok=True)
+    (Path(args.out) / 'agent.npz').unlink(missing_ok=True)
+    return supervise(stack_commands(args))
+
+
+if __name__ == '__main__':
+    sys.exit(main())

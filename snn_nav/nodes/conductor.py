@@ -1,0 +1,249 @@
+"""conductor_node: plays one session's protocol over ROS and writes its result.json.
+
+The protocol is experiment.session_phases (the one `snn-nav run` plays): learning
+trials, then testing trials, each phase with its start schedule and learning flag.
+The stack starts with the sim paused in trial 1 (the sim draws trial 1 at start-up,
+as the in-process world's first reset does) and with the first phase's schedule and
+learning flag set at launch; the conductor checks both, turns the sim's auto_reset
+off and resumes it. From then on, at each outcome it records the trial (from /odom
+and /trial/outcome, matched by stamp), switches `learning` on the controller and
+`start_schedule` on the sim where the next trial's phase needs it, and calls the
+sim's reset. The phase and trial index go out latched on /trial/state. When the last
+trial has ended and the controller has closed it (its ~/trials_ended), it writes
+result.json (experiment.session_result) and timing.json (session_wall_s: wall time
+from resuming trial 1 to the last outcome, start-up excluded) and exits; a failed
+check exits non-zero.
+"""
+import json
+import sys
+import time
+from pathlib import Path
+
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Odometry
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+from std_msgs.msg import String, UInt32
+from std_srvs.srv import Trigger
+
+from sim_node.scenario import load_scenario
+from snn_nav import config
+from snn_nav.experiment import build_learner, session_phases, session_result, trial_record
+from snn_nav.lockstep import StepAssembler
+from snn_nav.nodes import messages as m
+from snn_nav.nodes.runtime import BaseNode, Param, main as run_node
+from snn_nav.seeds import session_streams
+
+CONTROLLER_OF_METHOD = {'Q': 'qlearning'}
+DEFAULT_CONTROLLER = 'snn_controller'
+READY_POLL_S = 0.1
+
+
+def controller_node_name(method):
+    return CONTROLLER_OF_METHOD.get(method, DEFAULT_CONTROLLER)
+
+
+def trial_plan(phases):
+    """[(phase, schedule, learning)] per trial, from session_phases."""
+    return [(phase, schedule, learning)
+            for phase, count, schedule, learning in phases for _ in range(count)]
+
+
+class ConductorNode(BaseNode):
+    """Runs the learning and testing trials of one session and writes result.json."""
+    EXECUTABLE = 'conductor_node'
+    PARAMETERS = (
+        Param('method', 'S4', 'Q | S1 | S2 | S3 | S4 (picks the controller node)'),
+        Param('scenario', '1', 'scenario number, name or YAML path (as given to sim_node)'),
+        Param('config', '', 'YAML of overrides, as given to the controller (empty: none)'),
+        Param('seed', 0, 'session seed (recorded in result.json)'),
+        Param('learn', -1, 'learning trials (-1: the paper\'s count)'),
+        Param('test', -1, 'testing trials (-1: the paper\'s count)'),
+        Param('out', '', 'folder for result.json (empty: log only)'),
+        Param('control_period_s', 1.0, 'sim time of one control step (s), as the sim\'s'),
+        Param('recorder', '', 'name of a recorder node to wait for: trial 1 resumes only '
+              'once it subscribes every per-step topic (empty: none)'),
+    )
+
+    def __init__(self):
+        super().__init__('conductor')
+        p = self.params
+        self.method = p['method']
+        self.scenario = load_scenario(p['scenario'])
+        counts = [None if p[name] < 0 else p[name] for name in ('learn', 'test')]
+        self.plan = trial_plan(session_phases(self.scenario, self.method, *counts))
+        self.period_s = float(p['control_period_s'])
+        overrides = config.load_overrides(p['config']) if p['config'] else None
+        # What counts as a steering movement is the learner's own (experiment.build_learner).
+        self.movement_threshold_deg = build_learner(
+            self.method, overrides, session_streams(p['seed'])).movement_threshold_deg
+        self.controller = controller_node_name(self.method)
+        self.trials = []
+        self.current = None            # the trial being recorded: path and steering moves
+        self.trials_ended = 0
+        self.started = False
+        self.resumed_ns = None
+        self.session_wall_s = 0.0      # from resuming trial 1 to the last outcome
+        self.assembler = StepAssembler(('odom', 'event'))
+        self.create_subscription(Odometry, m.ODOM, self._receiver('odom'), m.STREAM_QOS)
+        self.create_subscription(DiagnosticArray, m.TRIAL_OUTCOME, self._receiver('event'),
+                                 m.STREAM_QOS)
+        self.create_subscription(UInt32, f'/{self.controller}/trials_ended',
+                                 self._on_trials_ended, m.LATCHED_QOS)
+        self.state_pub = self.create_publisher(String, m.TRIAL_STATE, m.LATCHED_QOS)
+        self.sim_params = AsyncParameterClient(self, m.SIM_NODE)
+        self.controller_params = AsyncParameterClient(self, self.controller)
+        self.reset_client = self.create_client(Trigger, m.RESET_SERVICE)
+        self.ready_timer = self.create_timer(READY_POLL_S, self._start_when_ready)
+        self.get_logger().info(f'{self.method} on {self.scenario.name}, seed {p["seed"]}: '
+                               f'{len(self.plan)} trials')
+
+    # --- start-up ---------------------------------------------------------------------
+    def _start_when_ready(self):
+        """Once the sim, the controller and trial 1's first step are here: check, resume."""
+        if self.started or self.current is None:
+            return
+        if not (self.sim_params.services_are_ready() and self.reset_client.service_is_ready()
+                and self.controller_params.services_are_ready() and self.recorder_ready()):
+            return
+        self.started = True
+        self.ready_timer.cancel()
+        if not self.plan:
+            self.finish()
+            return
+        self.sim_params.get_parameters(['start_schedule'], self._check_schedule)
+
+    def recorder_ready(self):
+        recorder = self.params['recorder']
+        if not recorder:
+            return True
+        topics = [m.ULTRASONIC, m.TARGET_DISTANCE, m.TARGET_ANGLE, m.ODOM, m.CLOCK,
+                  m.TRIAL_OUTCOME, m.CMD_VEL] + ([] if self.method == 'Q' else [m.REWARD])
+        return all(any(info.node_name == recorder
+                       for info in self.get_subscriptions_info_by_topic(topic))
+                   for topic in topics)
+
+    def _check_schedule(self, future):
+        schedule = future.result().values[0].string_value
+        if not self._expect('sim start_schedule', schedule, self.plan[0][1]):
+            return
+        self.controller_params.get_parameters(['learning'], self._check_learning)
+
+    def _check_learning(self, future):
+        learning = future.result().values[0].bool_value
+        if not self._expect(f'{self.controller} learning', learning, self.plan[0][2]):
+            return
+        self.publish_state(1)
+        self.resumed_ns = time.perf_counter_ns()
+        self.sim_params.set_parameters([Parameter('auto_reset', value=False),
+                                        Parameter('paused', value=False)], self._checked_set)
+
+    def _expect(self, what, got, wanted):
+        if got == wanted:
+            return True
+        self.fail(f'{what} is {got!r} at start-up; trial 1 needs {wanted!r} '
+                  f'(launch the stack with it)')
+        return False
+
+    def _checked_set(self, future):
+        for result in future.result().results:
+            if not result.successful:
+                self.fail(f'a parameter change was refused: {result.reason}')
+
+    def fail(self, message):
+        self.get_logger().error(message)
+        self.exit_code = 1
+        self.finished = True
+
+    # --- trials -----------------------------------------------------------------------
+    def _receiver(self, part):
+        def receive(msg):
+            for _, parts in self.assembler.add(part, msg, m.stamp_ns(msg.header.stamp)):
+                self.on_step(parts['odom'], m.trial_event_from_message(parts['event']))
+        return receive
+
+    def on_step(self, odom, event):
+        index = len(self.trials)
+        if event.trial != index + 1 or index >= len(self.plan):
+            return
+        if event.step == 0:
+            self.current = {'path': [], 'steering_moves': 0}
+        elif self.current is None:
+            return
+        else:
+            theta_deg = m.theta_from_angular_z(odom.twist.twist.angular.z, self.period_s)
+            self.current['steering_moves'] += abs(theta_deg) > self.movement_threshold_deg
+        self.current['path'].append(m.position_px(odom))
+        if event.outcome != 'running':
+            self.end_trial(event)
+
+    def end_trial(self, event):
+        phase, _, _ = self.plan[len(self.trials)]
+        self.trials.append({'phase': phase, **trial_record(
+            event.outcome, event.step, self.current['steering_moves'], self.current['path'])})
+        self.current = None
+        self.get_logger().info(f'trial {len(self.trials)}/{len(self.plan)} ({phase}): '
+                               f'{event.outcome} after {event.step} steps')
+        if len(self.trials) == len(self.plan):
+            self.session_wall_s = (time.perf_counter_ns() - self.resumed_ns) / 1e9
+            self._finish_when_closed()
+            return
+        _, schedule, learning = self.plan[len(self.trials)]
+        _, last_schedule, last_learning = self.plan[len(self.trials) - 1]
+        if learning != last_learning:
+            self.controller_params.set_parameters([Parameter('learning', value=learning)],
+                                                  self._then_schedule(schedule, last_schedule))
+        else:
+            self._then_schedule(schedule, last_schedule)(None)
+
+    def _then_schedule(self, schedule, last_schedule):
+        def next_step(future):
+            if future is not None:
+                self._checked_set(future)
+            if schedule != last_schedule:
+                self.sim_params.set_parameters([Parameter('start_schedule', value=schedule)],
+                                               self._then_reset)
+            else:
+                self._then_reset(None)
+        return next_step
+
+    def _then_reset(self, future):
+        if future is not None:
+            self._checked_set(future)
+        self.publish_state(len(self.trials) + 1)
+        self.reset_client.call_async(Trigger.Request())
+
+    def publish_state(self, trial):
+        phase, _, _ = self.plan[trial - 1]
+        self.state_pub.publish(m.trial_state_message(phase, trial, len(self.plan)))
+
+    # --- the end ------------------------------------------------------------------------
+    def _on_trials_ended(self, msg):
+        self.trials_ended = msg.data
+        self._finish_when_closed()
+
+    def _finish_when_closed(self):
+        """Finish once the controller has closed (and saved) the last trial too."""
+        if self.plan and len(self.trials) == len(self.plan) \
+                and self.trials_ended >= len(self.plan) and not self.finished:
+            self.finish()
+
+    def finish(self):
+        result = session_result(self.method, self.scenario, self.params['seed'], self.trials)
+        if self.params['out']:
+            out = Path(self.params['out'])
+            out.mkdir(parents=True, exist_ok=True)
+            (out / 'result.json').write_text(json.dumps(result))
+            (out / 'timing.json').write_text(json.dumps({'session_wall_s': self.session_wall_s}))
+            self.get_logger().info(f'wrote {out / "result.json"}')
+        self.get_logger().info(f'SR learning {result["sr_learning"]}, testing '
+                               f'{result["sr_testing"]}')
+        self.finished = True
+
+
+def main(argv=None):
+    return run_node(ConductorNode, argv)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,171 @@
+"""snn_controller_node: the SNN agent between the sensor topics and /cmd_vel.
+
+Each step's observation (rebuilt from /ultrasonic, /target/distance, /target/angle,
+matched by stamp with /trial/outcome) and its reward (/reward, the next one in order)
+go to the agent, exactly as `experiment.run_trial` hands them over in one process:
+a running step is answered with one /cmd_vel (each stamp once, republished copies
+are ignored), the step that ends a trial gets no command and closes the trial with
+its terminal reward. `learning` may change while running; it takes effect at the next
+trial start, so a trial is either all learning or all testing. With `checkpoint`
+set, the agent is loaded from it at start (if the file exists) and saved to it,
+atomically, at each trial end; ~/trials_ended (latched) then counts the trials.
+"""
+import os
+import sys
+from pathlib import Path
+
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Twist, Vector3Stamped
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import LaserScan, Range
+from std_msgs.msg import Float32MultiArray, Float64MultiArray, UInt32
+
+from sim_node.observation import PX_PER_M
+from sim_node.world import STEP_PX
+from snn_nav import config
+from snn_nav.experiment import build_learner
+from snn_nav.lockstep import StepAssembler
+from snn_nav.nodes import messages as m
+from snn_nav.nodes.runtime import BaseNode, Param, main as run_node
+from snn_nav.rewards import MOTORS
+from snn_nav.seeds import session_streams
+from snn_nav.snn_agent import SPIKE_GROUP_NAMES
+
+SENSOR_QOS = {'reliable': m.STREAM_QOS, 'sensor_data': qos_profile_sensor_data}
+SENSOR_PARTS = ('scan', 'distance', 'angle', 'event')
+
+COMMON_PARAMETERS = (
+    Param('config', '', 'YAML of overrides of the preset\'s open parameters (empty: none)'),
+    Param('seed', 0, 'session seed; the agent draws from its own stream of it'),
+    Param('learning', True, 'plasticity / exploration on; applies from the next trial',
+          dynamic=True),
+    Param('checkpoint', '', '.npz to load at start if it exists and save at each trial end'),
+    Param('control_period_s', 1.0, 'sim time of one control step (s): angular.z = '
+          '-radians(theta) / period'),
+    Param('sensor_qos', 'reliable', 'reliable (lockstep) | sensor_data (best effort, for a '
+          'real robot\'s scan)'),
+)
+
+
+class AgentNode(BaseNode):
+    """An agent of the experiment protocol (SNN or Q-learning) on ROS topics."""
+    METHOD = None               # fixed method, or None: the `method` parameter
+    SEQUENCED_PARTS = ()
+
+    def __init__(self, name):
+        super().__init__(name)
+        p = self.params
+        method = self.METHOD or p['method']
+        if method not in config.METHODS:
+            raise ValueError(f'parameter method must be one of {config.METHODS}, '
+                             f'got {method!r}')
+        if p['sensor_qos'] not in SENSOR_QOS:
+            raise ValueError(f'parameter sensor_qos must be one of {tuple(SENSOR_QOS)}, '
+                             f'got {p["sensor_qos"]!r}')
+        self.method = method
+        overrides = config.load_overrides(p['config']) if p['config'] else None
+        self.cfg = config.method_config(method, overrides)
+        learner = build_learner(method, overrides, session_streams(p['seed']))
+        self.agent, self.reward_of = learner.agent, learner.reward_of
+        self.checkpoint = Path(p['checkpoint']) if p['checkpoint'] else None
+        if self.checkpoint is not None and self.checkpoint.exists():
+            self.agent = type(self.agent).load(self.checkpoint)
+            self.get_logger().info(f'loaded {self.checkpoint}')
+        self.period_s = float(p['control_period_s'])
+        m.period_ns(self.period_s)
+        self.speed_m_s = STEP_PX / PX_PER_M / self.period_s
+        self.trial = None
+        self.trial_learning = None
+        self.trials_ended = 0
+        self.assembler = StepAssembler(SENSOR_PARTS, self.SEQUENCED_PARTS)
+        sensor_qos = SENSOR_QOS[p['sensor_qos']]
+        for part, kind, topic, qos in (
+                ('scan', LaserScan, m.ULTRASONIC, sensor_qos),
+                ('distance', Range, m.TARGET_DISTANCE, sensor_qos),
+                ('angle', Vector3Stamped, m.TARGET_ANGLE, sensor_qos),
+                ('event', DiagnosticArray, m.TRIAL_OUTCOME, m.STREAM_QOS)):
+            self.create_subscription(kind, topic, self._stamped(part), qos)
+        self.cmd_pub = self.create_publisher(Twist, m.CMD_VEL, m.STREAM_QOS)
+        self.trials_pub = self.create_publisher(UInt32, '~/trials_ended', m.LATCHED_QOS)
+        self.add_post_set_parameters_callback(self._parameters_set)
+
+    def _parameters_set(self, params):
+        for param in params:
+            self.params[param.name] = param.value
+
+    def _stamped(self, part):
+        def receive(msg):
+            self.receive(part, msg, m.stamp_ns(msg.header.stamp))
+        return receive
+
+    def receive(self, part, msg, stamp_ns=None):
+        for stamp, parts in self.assembler.add(part, msg, stamp_ns):
+            self.on_step(stamp, parts)
+
+    def reward(self, obs, outcome, parts):
+        """The reward of this step: from /reward (SNN) or computed here (Q-learning)."""
+        raise NotImplementedError
+
+    def on_step(self, stamp_ns, parts):
+        obs = m.observation_from_messages(parts['scan'], parts['distance'], parts['angle'])
+        event = m.trial_event_from_message(parts['event'])
+        if event.trial != self.trial:
+            self.trial = event.trial
+            self.trial_learning = bool(self.params['learning'])
+            self.agent.begin_trial()
+        reward = self.reward(obs, event.outcome, parts)
+        if event.outcome == 'running':
+            step = self.agent.step(obs, reward, self.trial_learning)
+            self.cmd_pub.publish(m.twist_from_theta(step.theta_deg, self.speed_m_s,
+                                                    self.period_s))
+            self.publish_introspection(step)
+            return
+        self.agent.end_trial(reward, self.trial_learning)
+        self.save_checkpoint()
+        self.trials_ended += 1
+        self.trials_pub.publish(UInt32(data=self.trials_ended))
+
+    def publish_introspection(self, step):
+        """Nothing beyond /cmd_vel by default."""
+
+    def save_checkpoint(self):
+        if self.checkpoint is None:
+            return
+        partial = self.checkpoint.with_name(self.checkpoint.stem + '.partial.npz')
+        self.agent.save(partial)
+        os.replace(partial, self.checkpoint)
+
+
+class SNNControllerNode(AgentNode):
+    """The SNN (S1-S4) controller: sensors and /reward in, /cmd_vel out."""
+    EXECUTABLE = 'snn_controller_node'
+    PARAMETERS = (Param('method', 'S4', 'SNN preset: S1 | S2 | S3 | S4'),) + COMMON_PARAMETERS
+    SEQUENCED_PARTS = ('reward',)
+
+    def __init__(self):
+        super().__init__('snn_controller')
+        if self.method not in config.SNN_METHODS:
+            raise ValueError(f'parameter method must be an SNN preset {config.SNN_METHODS}, '
+                             f'got {self.method!r} (Q-learning is qlearning_node)')
+        self.create_subscription(Float64MultiArray, m.REWARD, self._on_reward,
+                                 m.REWARD_READER_QOS)
+        self.rates_pub = self.create_publisher(Float32MultiArray, m.MOTOR_RATES, m.STREAM_QOS)
+        self.spikes_pub = self.create_publisher(Float32MultiArray, m.SPIKE_COUNTS, m.STREAM_QOS)
+
+    def _on_reward(self, msg):
+        self.receive('reward', msg)
+
+    def reward(self, obs, outcome, parts):
+        return m.rewards_from_message(parts['reward'])
+
+    def publish_introspection(self, step):
+        self.rates_pub.publish(m.labelled_array(step.motor_rates_hz, MOTORS))
+        self.spikes_pub.publish(m.labelled_array(step.group_spike_counts, SPIKE_GROUP_NAMES))
+
+
+def main(argv=None):
+    return run_node(SNNControllerNode, argv)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

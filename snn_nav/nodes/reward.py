@@ -1,0 +1,69 @@
+"""reward_node: SPEC 5 rewards routed per SPEC 6, one /reward message per step.
+
+For each step (the three sensor messages and /trial/outcome, matched by stamp; copies
+republished for late joiners are ignored) it publishes the 12 group rewards of
+`rewards.group_rewards`, the same call the in-process experiment makes, as a
+Float64MultiArray whose dim[i].label names data[i] (rewards.GROUP_NAMES). One message
+per stamp, in stamp order: the controller matches the n-th reward to the n-th step.
+"""
+import sys
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Vector3Stamped
+from sensor_msgs.msg import LaserScan, Range
+from std_msgs.msg import Float64MultiArray
+
+from snn_nav import config
+from snn_nav.lockstep import StepAssembler
+from snn_nav.nodes import messages as m
+from snn_nav.nodes.runtime import BaseNode, Param, main as run_node
+from snn_nav.rewards import group_rewards
+
+PARTS = (('scan', LaserScan, m.ULTRASONIC), ('distance', Range, m.TARGET_DISTANCE),
+         ('angle', Vector3Stamped, m.TARGET_ANGLE), ('event', DiagnosticArray, m.TRIAL_OUTCOME))
+
+
+class RewardNode(BaseNode):
+    """Per-step rewards of every synapse group of an SNN method."""
+    EXECUTABLE = 'reward_node'
+    PARAMETERS = (
+        Param('method', 'S4', 'SNN preset whose reward settings apply: S1 | S2 | S3 | S4'),
+        Param('config', '', 'YAML of overrides of the preset (empty: none)'),
+        Param('added_latency_s', 0.0, 'wait this long before each reward (fault injection: '
+              'lockstep must not depend on timing)'),
+    )
+
+    def __init__(self):
+        super().__init__('reward')
+        p = self.params
+        if p['method'] not in config.SNN_METHODS:
+            raise ValueError(f'parameter method must be one of {config.SNN_METHODS}, '
+                             f'got {p["method"]!r}')
+        overrides = config.load_overrides(p['config']) if p['config'] else None
+        self.cfg = config.method_config(p['method'], overrides)
+        self.assembler = StepAssembler([part for part, _, _ in PARTS])
+        for part, kind, topic in PARTS:
+            self.create_subscription(kind, topic, self._receiver(part), m.STREAM_QOS)
+        self.pub = self.create_publisher(Float64MultiArray, m.REWARD, m.REWARD_WRITER_QOS)
+
+    def _receiver(self, part):
+        def receive(msg):
+            for _, parts in self.assembler.add(part, msg, m.stamp_ns(msg.header.stamp)):
+                self.publish_reward(parts)
+        return receive
+
+    def publish_reward(self, parts):
+        obs = m.observation_from_messages(parts['scan'], parts['distance'], parts['angle'])
+        outcome = m.trial_event_from_message(parts['event']).outcome
+        if self.params['added_latency_s'] > 0:
+            time.sleep(self.params['added_latency_s'])
+        self.pub.publish(m.reward_message(group_rewards(obs, outcome, self.cfg)))
+
+
+def main(argv=None):
+    return run_node(RewardNode, argv)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,83 @@
+"""What every node's process shares: typed parameters, --help, the spin loop, Ctrl-C.
+
+Parameters are declared from one table per node (name, default, description,
+whether it may change while running), so `--help` lists exactly what
+`--ros-args -p name:=value` or `--params-file FILE.yaml` can set.
+The loop is `EventsExecutor.spin_once` (its `spin()` hangs in these wheels).
+"""
+import argparse
+import sys
+from typing import NamedTuple
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+
+SPIN_TIMEOUT_S = 0.1
+
+
+class Param(NamedTuple):
+    name: str
+    default: object
+    description: str
+    dynamic: bool = False
+
+
+def declare(node, params):
+    """Declare every Param on node; returns {name: value} after overrides."""
+    values = {}
+    for param in params:
+        descriptor = ParameterDescriptor(description=param.description,
+                                         read_only=not param.dynamic)
+        values[param.name] = node.declare_parameter(param.name, param.default,
+                                                    descriptor).value
+    return values
+
+
+class BaseNode(Node):
+    """A node with a PARAMETERS table (self.params) that may end itself (finished)."""
+    EXECUTABLE = ''
+    PARAMETERS = ()
+
+    def __init__(self, name):
+        super().__init__(name)
+        self.params = declare(self, self.PARAMETERS)
+        self.finished = False
+        self.exit_code = 0
+
+
+def _help_parser(prog, description, params):
+    lines = [f'  {p.name} (default {p.default!r}{", changeable" if p.dynamic else ""}): '
+             f'{p.description}' for p in params]
+    return argparse.ArgumentParser(
+        prog=prog, description=description, formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog='ROS parameters (--ros-args -p NAME:=VALUE or --params-file FILE.yaml):\n'
+               + '\n'.join(lines))
+
+
+def main(node_class, argv=None):
+    """Run node_class() until Ctrl-C or shutdown; exit code 0 on a clean stop."""
+    argv = list(sys.argv if argv is None else argv)
+    user_args = argv[1:argv.index('--ros-args')] if '--ros-args' in argv else argv[1:]
+    _help_parser(node_class.EXECUTABLE, node_class.__doc__.strip().splitlines()[0],
+                 node_class.PARAMETERS).parse_args(user_args)
+    rclpy.init(args=argv)
+    node = None
+    try:
+        node = node_class()
+        executor = EventsExecutor()
+        executor.add_node(node)
+        while rclpy.ok() and not node.finished:
+            executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
+        return node.exit_code
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 0
+    except ValueError as error:
+        print(f'{node_class.EXECUTABLE}: {error}', file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()

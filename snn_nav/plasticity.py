@@ -1,0 +1,196 @@
+"""Florian's traces P+, P-, the eligibility z and the two reward-modulated rules (SPEC 4).
+
+For a synapse j -> i: P+_j jumps by A+ at each spike of j, P-_i by A- at each spike of
+i, both decaying with tau+ / tau-; z_ij jumps by P+_j at each spike of i and by P-_i at
+each spike of j, and decays with tau_z. Within a step, presynaptic events read P- before
+this step's postsynaptic spikes, and postsynaptic events read P+ after this step's
+presynaptic spikes: a pre spike that causes a post spike in the same step (the layers
+have no delay) counts as pre-before-post, dt = 0 on the potentiation side.
+
+The reward is constant over a window, so only the integral of z over it matters
+(SPEC 4's note). Between events z decays exactly, so over a window [t0, t1] with jumps
+J_k at times t_k:
+    z(t1) = z(t0) exp(-(t1 - t0) / tau_z) + sum_k J_k exp(-(t1 - t_k) / tau_z)
+    integral of z = tau_z * (z(t0) + sum_k J_k - z(t1))
+Steps advance time by dt; step s's events happen at t0 + (s + 1) dt, so a window's last
+events land on t1 and count towards the next window.
+
+Both sums are gathered at postsynaptic spikes only, one contiguous row of a [post, pre]
+array per spike, which is what makes a window cheap. A presynaptic spike of j at step s
+adds P-_i(s) to z_ij, and P-_i(s) is P-_i(t0) decayed plus A- decayed from each earlier
+spike of i; summed over j's spikes, that is P-_i(t0) X_j plus, for each spike of i at
+step u, A- F_j(u), where F_j(u) = sum over j's spikes s > u of exp(-(s - u) dt / tau-)
+is a trace of j's *future* spikes, computed in one backward sweep (X_j = F_j(-1)). The
+decayed sum is the same with each spike weighted by exp(-(t1 - t_s) / tau_z) (G_j).
+
+The rules act on magnitudes m = |w| (w = s m): additive m += gamma r integral(z),
+multiplicative m *= exp(gamma r integral(z)) (eq. 8 integrated exactly over a window
+of constant r); then m is clipped to [0, bound].
+"""
+import math
+
+import numpy as np
+from numba import njit
+
+
+class TraceConstants:
+    """The per-step numbers of PlasticityConfig at step dt_ms."""
+
+    def __init__(self, plasticity_cfg, dt_ms):
+        self.decay_plus = math.exp(-dt_ms / plasticity_cfg.tau_plus_ms)
+        self.decay_minus = math.exp(-dt_ms / plasticity_cfg.tau_minus_ms)
+        self.a_plus_mv = plasticity_cfg.a_plus_mv
+        self.a_minus_mv = plasticity_cfg.a_minus_mv
+        self.tau_z_ms = plasticity_cfg.tau_z_ms
+        self.dt_ms = dt_ms
+
+
+@njit(cache=True)
+def _accumulate(pre_ptr, pre_neurons, post_ptr, post_neurons, p_plus, p_minus,
+                decay_plus, decay_minus, a_plus, a_minus, tau_z_ms, dt_ms, plain, decayed):
+    """Add the window's jumps of z (plain, and decayed to t1) into [post, pre] rows.
+
+    Advances p_plus and p_minus to t1. Returns (X, X_decayed): the pre-side terms that
+    still multiply P-(t0) (see the module docstring).
+    """
+    n_steps, n_pre = pre_ptr.size - 1, p_plus.size
+    # Forward: P+ as postsynaptic events read it (after this step's presynaptic spikes).
+    history = np.empty((n_steps, n_pre))
+    history_row = np.full(n_steps, -1, dtype=np.int64)
+    n_rows = 0
+    for s in range(n_steps):
+        for j in range(n_pre):
+            p_plus[j] *= decay_plus
+        for k in range(pre_ptr[s], pre_ptr[s + 1]):
+            p_plus[pre_neurons[k]] += a_plus
+        if post_ptr[s + 1] > post_ptr[s]:
+            history[n_rows] = p_plus
+            history_row[s] = n_rows
+            n_rows += 1
+    # Backward: F and G, the traces of future presynaptic spikes; add at each post spike.
+    future = np.zeros(n_pre)
+    future_decayed = np.zeros(n_pre)
+    row_plain = np.empty(n_pre)
+    row_decayed = np.empty(n_pre)
+    for u in range(n_steps - 1, -1, -1):
+        to_end = math.exp(-(n_steps - 1 - u) * dt_ms / tau_z_ms)
+        if history_row[u] >= 0:
+            p_hat = history[history_row[u]]
+            for j in range(n_pre):
+                row_plain[j] = p_hat[j] + a_minus * future[j]
+                row_decayed[j] = p_hat[j] * to_end + a_minus * future_decayed[j]
+            for k in range(post_ptr[u], post_ptr[u + 1]):
+                target_plain, target_decayed = plain[post_neurons[k]], decayed[post_neurons[k]]
+                for j in range(n_pre):
+                    target_plain[j] += row_plain[j]
+                    target_decayed[j] += row_decayed[j]
+        for k in range(pre_ptr[u], pre_ptr[u + 1]):
+            future[pre_neurons[k]] += 1.0
+            future_decayed[pre_neurons[k]] += to_end
+        for j in range(n_pre):
+            future[j] *= decay_minus
+            future_decayed[j] *= decay_minus
+    # P- over the window (after X is taken relative to P-(t0) by the caller).
+    for s in range(n_steps):
+        for i in range(p_minus.size):
+            p_minus[i] *= decay_minus
+        for k in range(post_ptr[s], post_ptr[s + 1]):
+            p_minus[post_neurons[k]] += a_minus
+    return future, future_decayed
+
+
+@njit(cache=True)
+def _close_window(z, integral, plain, decayed, p_minus_start, x_plain, x_decayed,
+                  window_decay, tau_z_ms):
+    """z <- z(t1) and integral <- integral of z over the window, per synapse [pre, post]."""
+    n_pre, n_post = z.shape
+    for j in range(n_pre):
+        for i in range(n_post):
+            z0 = z[j, i]
+            jumps = plain[i, j] + p_minus_start[i] * x_plain[j]
+            z1 = z0 * window_decay + decayed[i, j] + p_minus_start[i] * x_decayed[j]
+            integral[j, i] = tau_z_ms * (z0 + jumps - z1)
+            z[j, i] = z1
+
+
+def eligibility_window(pre_train, post_train, p_plus, p_minus, z, constants):
+    """Advance P+ (pre), P- (post) and z over one window; return the integral of z (mV ms).
+
+    pre_train and post_train are CSR spike trains (ptr, neurons) over the same steps;
+    p_plus, p_minus and z (n_pre, n_post) are updated in place.
+    """
+    (pre_ptr, pre_neurons), (post_ptr, post_neurons) = pre_train, post_train
+    if pre_ptr.size != post_ptr.size:
+        raise ValueError(f'pre and post spike trains cover {pre_ptr.size - 1} and '
+                         f'{post_ptr.size - 1} steps; they must cover the same window')
+    n_pre, n_post = z.shape
+    plain, decayed = np.zeros((n_post, n_pre)), np.zeros((n_post, n_pre))
+    p_minus_start = p_minus.copy()
+    x_plain, x_decayed = _accumulate(
+        pre_ptr, pre_neurons, post_ptr, post_neurons, p_plus, p_minus,
+        constants.decay_plus, constants.decay_minus, constants.a_plus_mv,
+        constants.a_minus_mv, constants.tau_z_ms, constants.dt_ms, plain, decayed)
+    integral = np.empty_like(z)
+    window_ms = (pre_ptr.size - 1) * constants.dt_ms
+    _close_window(z, integral, plain, decayed, p_minus_start, x_plain, x_decayed,
+                  math.exp(-window_ms / constants.tau_z_ms), constants.tau_z_ms)
+    return integral
+
+
+def remaining_integral(z, tau_z_ms):
+    """The integral of z from now on with no further events: tau_z * z (terminal rewards)."""
+    return tau_z_ms * z
+
+
+EXP_SERIES_RADIUS = 0.125
+# 1/n!, highest degree first: to degree 10 the series' remainder is below 3e-18 relative
+# for |x| <= 1/8, under half an ulp.
+EXP_SERIES = tuple(1.0 / math.factorial(n) for n in range(10, -1, -1))
+
+
+@njit(cache=True)
+def _exp_small(x):
+    """exp(x) by its Taylor series (Horner), to double precision for |x| <= 1/8.
+
+    One window's exponents gamma r integral(z) are small; unlike libm's exp this
+    vectorises, which matters over ~44k synapses per window.
+    """
+    result = 0.0
+    for coefficient in EXP_SERIES:
+        result = result * x + coefficient
+    return result
+
+
+@njit(cache=True)
+def _update(m, integral, group, per_group, bound, gamma, multiplicative):
+    """The rule over all synapses, in flat passes simple enough to vectorise."""
+    m, integral, group, bound = (m.reshape(-1), integral.reshape(-1), group.reshape(-1),
+                                 bound.reshape(-1))
+    x = np.empty(m.size)
+    for k in range(m.size):
+        x[k] = gamma * per_group[group[k]] * integral[k]
+    if multiplicative:
+        factor = np.empty(m.size)
+        for k in range(m.size):
+            factor[k] = _exp_small(x[k])
+        for k in range(m.size):
+            if abs(x[k]) > EXP_SERIES_RADIUS:
+                factor[k] = math.exp(x[k])
+        for k in range(m.size):
+            m[k] = min(max(m[k] * factor[k], 0.0), bound[k])
+    else:
+        for k in range(m.size):
+            m[k] = min(max(m[k] + x[k], 0.0), bound[k])
+
+
+def apply_reward(m, integral, group, per_group_reward, bound, gamma, rule):
+    """Update magnitudes m in place by rule 'additive' or 'multiplicative', then clip.
+
+    Synapse (j, i) belongs to reward group group[j, i] (an index into per_group_reward,
+    whose last entry is 0 for synapses that do not exist); `integral` is its integral of
+    z over the window the reward applies to.
+    """
+    if rule not in ('additive', 'multiplicative'):
+        raise ValueError(f"rule must be 'additive' or 'multiplicative', got {rule!r}")
+    _update(m, integral, group, np.asarray(per_group_reward, dtype=np.float64), bound,
+            float(gamma), rule == 'multiplicative')

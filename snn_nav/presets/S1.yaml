@@ -1,0 +1,4 @@
+# S1 (paper Table II): reference network (210 E hidden, 0/20/40 Hz encoding), A-RM-STDP.
+network: {hidden: reference, frequency_table: reference, reduced_bound_synapses: none}
+plasticity: {rule: additive}
+reward: {k: 0.3}

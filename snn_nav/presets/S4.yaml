@@ -1,0 +1,4 @@
+# S4 (paper Table II): proposed network (104 E + 104 I hidden, 0/50/100 Hz), M-RM-STDP.
+network: {hidden: proposed, frequency_table: proposed, reduced_bound_synapses: onto_hidden_I}
+plasticity: {rule: multiplicative}
+reward: {k: 1.3}

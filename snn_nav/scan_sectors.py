@@ -1,0 +1,72 @@
+"""Any planar range scan -> the five ultrasonic sectors the network was built for.
+
+A real robot's `/scan` has hundreds of beams over any span; the SNN has five range
+inputs, right to left at -90, -45, 0, +45, +90 degrees (REP 103: counter-clockwise
+positive). Each sector is 45 degrees wide, centred on its bearing, so together they
+cover -112.5..+112.5 degrees; beams outside are ignored. A sector reads the NEAREST
+valid return among its beams (the conservative choice for collision avoidance),
+capped at the ultrasonic range (3 m: "no echo" for the network).
+
+Readings follow REP 117:
+- +inf: no return within range_max -> no echo (3 m);
+- -inf: an object closer than range_min -> 0 m (as close as it gets);
+- NaN, and finite values outside [range_min, range_max]: not a measurement -> ignored.
+A sector with no measurement at all reads no echo: the sensor saw nothing there.
+
+Our own simulator publishes one beam per sector centre, so its scans pass through
+unchanged (bit for bit, as float32).
+"""
+import math
+
+import numpy as np
+
+from sim_node.observation import PX_PER_M, ULTRASONIC_BEARINGS_DEG, ULTRASONIC_RANGE_PX
+
+SECTOR_WIDTH_DEG = 45.0
+NO_ECHO_M = np.float32(ULTRASONIC_RANGE_PX / PX_PER_M)
+
+
+def beam_angles_rad(angle_min_rad, angle_increment_rad, n_beams):
+    """Bearing of every beam, in float64 as LaserScan defines them."""
+    return float(angle_min_rad) + float(angle_increment_rad) * np.arange(n_beams)
+
+
+def sector_of_beams(angles_rad):
+    """Sector index (0..4, right to left) of each beam, or -1 outside every sector."""
+    degrees = (np.degrees(np.asarray(angles_rad, dtype=np.float64)) + 180.0) % 360.0 - 180.0
+    first_edge = ULTRASONIC_BEARINGS_DEG[0] - SECTOR_WIDTH_DEG / 2.0
+    index = np.floor((degrees - first_edge) / SECTOR_WIDTH_DEG).astype(int)
+    index[(index < 0) | (index >= len(ULTRASONIC_BEARINGS_DEG))] = -1
+    return index
+
+
+def reduce_scan(ranges_m, angle_min_rad, angle_increment_rad, range_min_m, range_max_m):
+    """The five sector ranges (float32 metres, right to left) of one LaserScan.
+
+    ranges_m: the scan's readings in metres (any length >= 1); the angles and range
+    limits are the LaserScan fields of the same names.
+    """
+    ranges = np.asarray(ranges_m, dtype=np.float32)
+    if ranges.ndim != 1 or ranges.size == 0:
+        raise ValueError(f'scan ranges must be a non-empty 1-D array, got shape {ranges.shape}')
+    for name, value in (('angle_min', angle_min_rad), ('angle_increment', angle_increment_rad),
+                        ('range_min', range_min_m), ('range_max', range_max_m)):
+        if not math.isfinite(value):
+            raise ValueError(f'scan {name} must be finite, got {value}')
+    if ranges.size > 1 and angle_increment_rad == 0.0:
+        raise ValueError('scan angle_increment is 0 with more than one beam')
+    if not 0.0 <= range_min_m <= range_max_m:
+        raise ValueError(f'scan needs 0 <= range_min <= range_max, got {range_min_m}, '
+                         f'{range_max_m}')
+    readings = np.full(ranges.shape, np.nan, dtype=np.float32)
+    in_limits = (ranges >= np.float32(range_min_m)) & (ranges <= np.float32(range_max_m))
+    readings[in_limits] = ranges[in_limits]
+    readings[ranges == np.inf] = NO_ECHO_M
+    readings[ranges == -np.inf] = np.float32(0.0)
+    sectors = sector_of_beams(beam_angles_rad(angle_min_rad, angle_increment_rad, ranges.size))
+    result = np.full(len(ULTRASONIC_BEARINGS_DEG), NO_ECHO_M, dtype=np.float32)
+    for sector in range(len(ULTRASONIC_BEARINGS_DEG)):
+        valid = readings[(sectors == sector) & ~np.isnan(readings)]
+        if valid.size:
+            result[sector] = min(valid.min(), NO_ECHO_M)
+    return result

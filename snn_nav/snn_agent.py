@@ -1,0 +1,202 @@
+"""The SNN controller behind the agents' protocol (docs/contracts.md).
+
+One control step: encode the observation as the seven groups' Poisson rates (SPEC 2),
+run one SNN window with the weights held constant, steer from the motor neurons'
+rates over the window (SPEC 7), and, while learning, update the weights at the window's
+end with the reward computed from the same observation (SPEC 5 Choice). The terminal
+reward (end_trial) acts on the eligibility left at the end of the last window: its
+integral from then on without further spikes, tau_z * z.
+
+All random draws (initial weights, Poisson spikes) come from the one Generator the
+agent is given, the session's 'network' stream.
+"""
+import json
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from snn_nav import config as config_module
+from snn_nav.encoding import group_frequencies_hz
+from snn_nav.lif import LIFConstants, simulate_window
+from snn_nav.network import build_layout, initial_magnitudes, signed_weights, weight_groups
+from snn_nav.plasticity import TraceConstants, apply_reward, eligibility_window, \
+    remaining_integral
+from snn_nav.poisson import poisson_spikes
+from snn_nav.rewards import GROUP_NAMES
+
+READINGS = ('us_right', 'us_right_diag', 'us_front', 'us_left_diag', 'us_left',
+            'target_distance', 'target_angle')
+SPIKE_GROUP_NAMES = tuple(f'input/{name}' for name in READINGS) + (
+    'hidden/left_E', 'hidden/left_I', 'hidden/right_E', 'hidden/right_I',
+    'motor/left', 'motor/right')
+STATE_ARRAYS = ('v_hidden', 'refractory_hidden', 'v_motor', 'refractory_motor',
+                'p_plus_input', 'p_minus_hidden', 'p_plus_hidden', 'p_minus_motor',
+                'z_ih', 'z_ho')
+
+
+@dataclass(frozen=True)
+class AgentStep:
+    """What an agent answers to one observation.
+
+    theta_deg: steering angle (> 0 turns right); motor_rates_hz: (left, right) rates
+    over the window, or None; group_spike_counts: spikes per SPIKE_GROUP_NAMES entry over
+    the window, or None (Q-learning has neither).
+    """
+    theta_deg: float
+    motor_rates_hz: Optional[np.ndarray]
+    group_spike_counts: Optional[np.ndarray]
+
+
+@dataclass
+class WindowResult:
+    """One window's spike trains (CSR by step) and the motor spike counts."""
+    input_train: tuple
+    hidden_train: tuple
+    motor_train: tuple
+    motor_counts: np.ndarray
+
+
+class SNNAgent:
+    """Input (7 x 30 Poisson) -> hidden (two halves) -> two motor LIF neurons, RM-STDP."""
+
+    def __init__(self, cfg, rng, magnitudes=None):
+        if not isinstance(cfg, config_module.SNNConfig):
+            raise TypeError(f'cfg must be an SNNConfig, got {type(cfg).__name__}')
+        self.cfg = cfg
+        self.rng = rng
+        self.layout = build_layout(cfg.network)
+        self.lif = LIFConstants(cfg.neuron, cfg.simulation.dt_ms)
+        self.traces = TraceConstants(cfg.plasticity, cfg.simulation.dt_ms)
+        self.m_ih, self.m_ho = initial_magnitudes(self.layout, rng) if magnitudes is None \
+            else magnitudes
+        self._refresh_weights()
+        self._spike_group_of = self._spike_group_map()
+        self.begin_trial()
+
+    # -- the agents' protocol ---------------------------------------------------------
+    def begin_trial(self):
+        """Reset the network state (v, refractory, P+, P-, z); weights persist (SPEC 4)."""
+        n_in, n_hid = self.layout.n_input, self.layout.n_hidden
+        v_rest = self.cfg.neuron.v_rest_mv
+        self.state = {
+            'v_hidden': np.full(n_hid, v_rest), 'refractory_hidden': np.zeros(n_hid, np.int64),
+            'v_motor': np.full(2, v_rest), 'refractory_motor': np.zeros(2, np.int64),
+            'p_plus_input': np.zeros(n_in), 'p_minus_hidden': np.zeros(n_hid),
+            'p_plus_hidden': np.zeros(n_hid), 'p_minus_motor': np.zeros(2),
+            'z_ih': np.zeros((n_in, n_hid)), 'z_ho': np.zeros((n_hid, 2)),
+        }
+
+    def step(self, obs, reward, learning):
+        """One control step; `reward` (12,) in GROUP_NAMES order is computed from `obs`."""
+        rates_hz = group_frequencies_hz(obs, self.cfg.network.frequency_table)
+        window = self.run_window(rates_hz, reward, learning)
+        motor_rates_hz = window.motor_counts / (self.cfg.simulation.window_ms / 1000.0)
+        return AgentStep(theta_deg=self.steering_deg(motor_rates_hz),
+                         motor_rates_hz=motor_rates_hz,
+                         group_spike_counts=self._group_spike_counts(window))
+
+    def end_trial(self, reward, learning):
+        """The terminal reward on the eligibility left after the last window."""
+        if not learning:
+            return
+        reward = self._check_reward(reward)
+        tau_z_ms = self.cfg.plasticity.tau_z_ms
+        self._apply(reward, remaining_integral(self.state['z_ih'], tau_z_ms),
+                    remaining_integral(self.state['z_ho'], tau_z_ms))
+
+    # -- the engine --------------------------------------------------------------------
+    def run_window(self, group_rates_hz, reward, learning):
+        """Simulate one window with the seven groups firing at `group_rates_hz`.
+
+        While learning, advance the eligibility and update the weights with `reward`.
+        """
+        reward = self._check_reward(reward) if learning else None
+        group_rates_hz = np.asarray(group_rates_hz, dtype=np.float64)
+        input_rates_hz = group_rates_hz[self.layout.input_group]
+        sim = self.cfg.simulation
+        input_train = poisson_spikes(input_rates_hz, sim.steps_per_window, sim.dt_ms, self.rng)
+        state = self.state
+        hid_ptr, hid_neurons, mot_ptr, mot_neurons = simulate_window(
+            *input_train, self.w_ih, self.w_ho, state['v_hidden'], state['refractory_hidden'],
+            state['v_motor'], state['refractory_motor'], *self.lif.as_tuple())
+        window = WindowResult(input_train, (hid_ptr, hid_neurons), (mot_ptr, mot_neurons),
+                              np.bincount(mot_neurons, minlength=2).astype(np.float64))
+        if learning:
+            integral_ih = eligibility_window(input_train, window.hidden_train,
+                                             state['p_plus_input'], state['p_minus_hidden'],
+                                             state['z_ih'], self.traces)
+            integral_ho = eligibility_window(window.hidden_train, window.motor_train,
+                                             state['p_plus_hidden'], state['p_minus_motor'],
+                                             state['z_ho'], self.traces)
+            self._apply(reward, integral_ih, integral_ho)
+        return window
+
+    def steering_deg(self, motor_rates_hz):
+        """theta = gain * (f_left - f_right), clipped (SPEC 7)."""
+        steering = self.cfg.steering
+        theta = steering.gain_deg_per_hz * (motor_rates_hz[0] - motor_rates_hz[1])
+        return float(np.clip(theta, -steering.max_theta_deg, steering.max_theta_deg))
+
+    def weight_groups(self):
+        """{synapse group: signed weights in mV}, copies (for figures)."""
+        return weight_groups(self.layout, self.m_ih, self.m_ho)
+
+    def _apply(self, reward, integral_ih, integral_ho):
+        per_group = np.append(reward, 0.0)        # index -1 (no synapse) -> no reward
+        plasticity = self.cfg.plasticity
+        for m, integral, group, bound in (
+                (self.m_ih, integral_ih, self.layout.group_ih, self.layout.bound_ih_mv),
+                (self.m_ho, integral_ho, self.layout.group_ho, self.layout.bound_ho_mv)):
+            apply_reward(m, integral, group, per_group, bound, plasticity.gamma, plasticity.rule)
+        self._refresh_weights()
+
+    def _refresh_weights(self):
+        self.w_ih, self.w_ho = signed_weights(self.layout, self.m_ih, self.m_ho)
+
+    @staticmethod
+    def _check_reward(reward):
+        reward = np.asarray(reward, dtype=np.float64)
+        if reward.shape != (len(GROUP_NAMES),) or not np.all(np.isfinite(reward)):
+            raise ValueError(f'reward must be {len(GROUP_NAMES)} finite values in GROUP_NAMES '
+                             f'order, got {reward!r}')
+        return reward
+
+    def _spike_group_map(self):
+        """For each neuron (input, hidden, motor), its index in SPIKE_GROUP_NAMES."""
+        layout = self.layout
+        hidden = 7 + 2 * layout.hidden_motor + (layout.sign_hidden < 0)
+        return np.r_[layout.input_group, hidden, 11, 12].astype(np.int64)
+
+    def _group_spike_counts(self, window):
+        n_in, n_hid = self.layout.n_input, self.layout.n_hidden
+        neurons = np.r_[window.input_train[1], window.hidden_train[1] + n_in,
+                        window.motor_train[1] + n_in + n_hid]
+        return np.bincount(self._spike_group_of[neurons], minlength=len(SPIKE_GROUP_NAMES))
+
+    # -- persistence -------------------------------------------------------------------
+    def save(self, path):
+        """Weights, config, RNG state and network state as plain arrays (no pickle)."""
+        arrays = {f'state_{name}': self.state[name] for name in STATE_ARRAYS}
+        np.savez(path, m_ih=self.m_ih, m_ho=self.m_ho,
+                 config_yaml=np.array(config_module.to_yaml(self.cfg)),
+                 rng_state_json=np.array(json.dumps(self.rng.bit_generator.state)), **arrays)
+
+    @classmethod
+    def load(cls, path):
+        """The agent `save` wrote, continuing exactly where it stopped."""
+        with np.load(path, allow_pickle=False) as data:
+            cfg = config_module.from_yaml(str(data['config_yaml']))
+            state = json.loads(str(data['rng_state_json']))
+            bit_generator = getattr(np.random, state['bit_generator'])()
+            bit_generator.state = state
+            agent = cls(cfg, np.random.Generator(bit_generator),
+                        magnitudes=(data['m_ih'].copy(), data['m_ho'].copy()))
+            for name, expected in (('m_ih', agent.layout.bound_ih_mv),
+                                   ('m_ho', agent.layout.bound_ho_mv)):
+                if data[name].shape != expected.shape:
+                    raise ValueError(f'{path}: {name} has shape {data[name].shape}, the '
+                                     f'config needs {expected.shape}')
+            for name in STATE_ARRAYS:
+                agent.state[name][...] = data[f'state_{name}']
+        return agent

@@ -1,0 +1,71 @@
+"""One session (SPEC 9): the result's shape, the protocol's bookkeeping, reproducible by seed."""
+import json
+import math
+
+import pytest
+
+from sim_node.scenario import load_scenario
+from snn_nav.cli import main
+from snn_nav.experiment import run_session
+
+RESULT_KEYS = {'method', 'scenario', 'seed', 'sr_learning', 'sr_testing', 'nmv_learning',
+               'nmv_testing', 'trials'}
+TRIAL_KEYS = {'phase', 'outcome', 'steps', 'steering_moves', 'path'}
+
+
+def _check_bookkeeping(result, n_learn, n_test):
+    assert set(result) == RESULT_KEYS
+    trials = result['trials']
+    assert [t['phase'] for t in trials] == ['learning'] * n_learn + ['testing'] * n_test
+    for trial in trials:
+        assert set(trial) == TRIAL_KEYS
+        assert trial['outcome'] in ('collision', 'arrival', 'timeout')
+        assert len(trial['path']) == trial['steps'] + 1
+        assert 0 <= trial['steering_moves'] <= trial['steps']
+        # The robot moves 15 px per control step (the last step may stop at a contact).
+        for a, b in zip(trial['path'][:-2], trial['path'][1:-1]):
+            assert math.dist(a, b) == pytest.approx(15.0, abs=0.02)
+    for phase, count in (('learning', n_learn), ('testing', n_test)):
+        chosen = [t for t in trials if t['phase'] == phase]
+        arrivals = sum(t['outcome'] == 'arrival' for t in chosen)
+        assert result[f'sr_{phase}'] == pytest.approx(arrivals / count)
+        assert result[f'nmv_{phase}'] == pytest.approx(
+            sum(t['steering_moves'] for t in chosen) / count)
+
+
+@pytest.mark.parametrize('method', ['Q', 'S1', 'S4'])
+def test_session_is_reproducible_by_seed(method):
+    first = run_session(method, '1', seed=1000, n_learn=3, n_test=2, progress=False)
+    again = run_session(method, '1', seed=1000, n_learn=3, n_test=2, progress=False)
+    other = run_session(method, '1', seed=1001, n_learn=3, n_test=2, progress=False)
+    _check_bookkeeping(first, 3, 2)
+    assert first == again
+    assert first['trials'][0]['path'] != other['trials'][0]['path']
+    assert first['method'] == method and first['scenario'] == 1 and first['seed'] == 1000
+
+
+def test_scenario2_learning_alternates_start_circles():
+    scenario = load_scenario('2')
+    result = run_session('Q', '2', seed=1002, n_learn=6, n_test=0, progress=False)
+    nearest = [min(range(len(scenario.start_circles)),
+                   key=lambda i: math.dist(trial['path'][0], scenario.start_circles[i][:2]))
+               for trial in result['trials']]
+    assert nearest[0::2] == [nearest[0]] * 3
+    assert nearest[1::2] == [1 - nearest[0]] * 3
+    assert result['sr_testing'] is None
+
+
+def test_cli_run_writes_result_and_figures(tmp_path):
+    out = tmp_path / 'run'
+    assert main(['run', '--method', 'S4', '--scenario', '1', '--seed', '1003', '--learn', '2',
+                 '--test', '1', '--out', str(out)]) == 0
+    result = json.loads((out / 'result.json').read_text())
+    _check_bookkeeping(result, 2, 1)
+    for figure in ('trajectory_learning.png', 'trajectory_testing.png', 'learning_curve.png',
+                   'weights.png'):
+        assert (out / figure).stat().st_size > 0
+
+
+def test_bad_trial_count_is_named():
+    with pytest.raises(ValueError, match='trial counts'):
+        run_session('Q', '1', seed=0, n_learn=-1, n_test=0, progress=False)

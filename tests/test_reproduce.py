@@ -1,0 +1,68 @@
+"""`snn-nav reproduce`: the grid end to end, its statistics, and parallel = serial."""
+import json
+import math
+
+import pytest
+
+from snn_nav import reproduce, stats
+from snn_nav.cli import main
+
+
+def test_t_quantile_matches_closed_forms():
+    # dof 1 is the Cauchy distribution; dof 2 has t = (2p - 1) sqrt(2 / (4 p (1 - p))).
+    assert stats.t_quantile(0.975, 1) == pytest.approx(math.tan(math.pi * 0.475), rel=1e-9)
+    p = 0.975
+    assert stats.t_quantile(p, 2) == pytest.approx((2 * p - 1) * math.sqrt(2 / (4 * p * (1 - p))),
+                                                   rel=1e-9)
+    assert stats.t_quantile(0.025, 9) == pytest.approx(-stats.t_quantile(0.975, 9), rel=1e-9)
+    # Large dof tends to the normal quantile 1.959964.
+    assert stats.t_quantile(0.975, 100000) == pytest.approx(1.959964, abs=1e-4)
+
+
+def test_mean_ci95_by_hand():
+    # Values 0, 1 (dof 1): mean 0.5, s = sqrt(0.5), half width = t * s / sqrt(2) = t / 2.
+    mean, (low, high) = stats.mean_ci95([0.0, 1.0])
+    half = math.tan(math.pi * 0.475) / 2
+    assert mean == 0.5
+    assert (low, high) == pytest.approx((0.5 - half, 0.5 + half))
+    assert stats.mean_ci95([0.9, 0.9, 0.9]) == pytest.approx((0.9, (0.9, 0.9)))
+    with pytest.raises(ValueError, match='at least one'):
+        stats.mean_ci95([])
+
+
+def test_summarise_groups_by_method_and_scenario():
+    runs = [{'method': 'S4', 'scenario': 1, 'seed': seed, 'sr_learning': sr,
+             'sr_testing': 1.0, 'nmv_learning': 3.0, 'nmv_testing': float(seed)}
+            for seed, sr in enumerate((0.5, 0.7))]
+    (row,) = reproduce.summarise(['S4', 'S4'], runs)
+    assert row['method'] == 'S4' and row['scenario'] == 1 and row['seeds'] == 2
+    assert row['sr_learning'] == pytest.approx(0.6)
+    half = math.tan(math.pi * 0.475) * math.sqrt(0.02) / math.sqrt(2)
+    assert row['sr_learning_ci95'] == pytest.approx([0.6 - half, 0.6 + half])
+    assert row['sr_testing_ci95'] == [1.0, 1.0]
+
+
+def _quick(tmp_path, workers):
+    out = tmp_path / f'workers{workers}'
+    assert main(['reproduce', '--quick', '--seeds', '2', '--first-seed', '1000',
+                 '--methods', 'Q', 'S4', '--scenarios', '1', '2', '--workers', str(workers),
+                 '--out', str(out)]) == 0
+    return json.loads((out / 'results.json').read_text()), (out / 'table.md').read_text()
+
+
+def test_quick_reproduce_end_to_end_and_parallel_equals_serial(tmp_path):
+    serial, table = _quick(tmp_path, 1)
+    parallel, _ = _quick(tmp_path, 2)
+    assert len(serial['runs']) == 2 * 2 * 2
+    assert {(r['method'], r['scenario']) for r in serial['summary']} == {
+        ('Q', 1), ('Q', 2), ('S4', 1), ('S4', 2)}
+    for row in serial['summary']:
+        assert row['seeds'] == 2
+        for key in ('sr_learning', 'sr_testing', 'nmv_testing'):
+            low, high = row[f'{key}_ci95']
+            assert low <= row[key] <= high
+        assert 0.0 <= row['sr_testing'] <= 1.0
+    # The paper's numbers sit beside ours: S4's 100% and Q-learning's 4.05% in scenario 1.
+    assert '| S4: M-RM, E+I hidden | 2 |' in table and '100%' in table and '4.05%' in table
+    assert parallel['runs'] == serial['runs']
+    assert parallel['summary'] == serial['summary']
