@@ -18,9 +18,10 @@ $(STAMP): requirements.txt constraints.txt setup.py setup.cfg package.xml
 	$(PY) -m pip install --quiet --no-deps --no-build-isolation -e .
 	touch $(STAMP)
 
+# S4 on scenario 1 over ROS 2 (paper's trial counts), recorded; isolated where possible.
 demo: $(STAMP)
-	$(VENV)/bin/snn-nav --version
-	$(VENV)/bin/snn-nav --help
+	$(PY) launch_scripts/run_experiment.py --method S4 --scenario 1 --seed 0 \
+		--out runs/demo --isolated --record bags/demo.mcap
 
 test: $(STAMP)
 	$(ISOLATE) $(PY) -m pytest tests $(PYTEST_ARGS)

@@ -24,6 +24,11 @@ def share(folder, pattern):
 CONSOLE_SCRIPTS = [
     'snn-nav = snn_nav.cli:main',
     'recorder_node = snn_nav.nodes.recorder:main',
+    'sim_node = sim_node.node:main',
+    'snn_controller_node = snn_nav.nodes.controller:main',
+    'reward_node = snn_nav.nodes.reward:main',
+    'qlearning_node = snn_nav.nodes.qlearning:main',
+    'conductor_node = snn_nav.nodes.conductor:main',
 ]
 
 setup(

@@ -53,15 +53,16 @@ class Observation:
         if ranges.shape != (len(ULTRASONIC_BEARINGS_DEG),):
             raise ValueError(f'ranges_m must hold {len(ULTRASONIC_BEARINGS_DEG)} beams, '
                              f'got shape {ranges.shape}')
-        values = np.append(ranges, [self.target_distance_m, self.target_bearing_rad])
-        if not np.all(np.isfinite(values)):
+        distance_m = np.float32(self.target_distance_m)
+        bearing_rad = np.float32(self.target_bearing_rad)
+        if not (np.isfinite(ranges).all() and np.isfinite(distance_m) and np.isfinite(bearing_rad)):
             raise ValueError(f'observation readings must be finite, got ranges_m={ranges}, '
                              f'target_distance_m={self.target_distance_m}, '
                              f'target_bearing_rad={self.target_bearing_rad}')
         ranges.setflags(write=False)
         object.__setattr__(self, 'ranges_m', ranges)
-        object.__setattr__(self, 'target_distance_m', np.float32(self.target_distance_m))
-        object.__setattr__(self, 'target_bearing_rad', np.float32(self.target_bearing_rad))
+        object.__setattr__(self, 'target_distance_m', distance_m)
+        object.__setattr__(self, 'target_bearing_rad', bearing_rad)
 
     @property
     def ranges_px(self):

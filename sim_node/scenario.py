@@ -27,7 +27,7 @@ DEFAULT_ROBOT_RADIUS_PX = 10.0     # SPEC 1 Choice
 DEFAULT_TRIALS = {'snn': {'learning': 20, 'testing': 20},
                   'qlearning': {'learning': 2000, 'testing': 100}}
 GRID_CELL_PX = 5.0                 # solvability grid; fine enough for gaps of a few cells
-_SHIPPED = re.compile(r'(?:scenario)?(\d+)')
+_SHIPPED = re.compile(r'(?:scenario)?(\d+)', re.IGNORECASE)
 
 
 class ScenarioError(ValueError):
@@ -105,10 +105,13 @@ class Scenario:
 
     def trial_counts(self, method):
         """(learning, testing) trial counts for a method: 'Q' or an SNN 'S1'..'S4'."""
+        if method not in ('Q', 'S1', 'S2', 'S3', 'S4'):
+            raise ValueError(f"method must be 'Q' or 'S1'..'S4', got {method!r}")
         counts = self.trials['qlearning' if method == 'Q' else 'snn']
         return counts['learning'], counts['testing']
 
     def arena(self):
+        """A fresh pymunk space of this scenario (each World builds its own once)."""
         return Arena(self.width_px, self.height_px, self.obstacles, self.target)
 
 
@@ -303,10 +306,11 @@ def _check_geometry(scenario):
         if arena.target_shape.point_query(centre).distance <= reach_px:
             raise _FieldError('target', f'overlaps {field}: a robot of radius {robot_px:g} px '
                               'could start touching the target')
-    for index in unreachable_start_circles(arena, scenario.start_circles, robot_px):
-        raise _FieldError(f'start_circles[{index}]', 'no collision-free path to the target for '
-                          f'a robot of radius {robot_px:g} px (grid search, {GRID_CELL_PX:g} '
-                          'px cells); widen the gaps')
+    unreachable = unreachable_start_circles(arena, scenario.start_circles, robot_px)
+    if unreachable:
+        raise _FieldError(f'start_circles[{unreachable[0]}]', 'no collision-free path to the '
+                          f'target for a robot of radius {robot_px:g} px (grid search, '
+                          f'{GRID_CELL_PX:g} px cells); widen the gaps')
 
 
 def _cell_range(low_px, high_px, cell_px, n_cells):

@@ -9,15 +9,17 @@ movement for every step whose steering angle exceeds the learner's threshold. So
 `summary.json` equals the run's own result.json in `sr_learning`, `sr_testing`,
 `nmv_learning`, `nmv_testing` and `trials`.
 
-Reading and decoding need no ROS graph: the bag's own schemas decode it (see
-`bag_reader`); the wire format (topic names, message -> value conversions) is the one
-written in `snn_nav.nodes.messages`.
+Reading and decoding need no ROS graph and start no node: the bag's own schemas decode
+it (`bag_reader`). The wire format (topic names, message -> value conversions) is the
+one written in `snn_nav.nodes.messages`, imported here (with rclpy's QoS types) rather
+than written twice.
 """
 import json
 import sys
 import tempfile
 from importlib import resources
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -28,7 +30,7 @@ from snn_nav.experiment import phase_metrics, trial_record
 from snn_nav.lockstep import StepAssembler
 from snn_nav.nodes import messages as m
 from snn_nav.plots import plt, trajectory_figure
-from snn_nav.rewards import GROUP_KINDS, GROUP_NAMES, MOTORS
+from snn_nav.rewards import GROUP_NAMES, MOTORS
 
 NS_PER_S = 1e9
 
@@ -110,60 +112,93 @@ def labelled_series(bag, topic, labels):
     return times_s, values
 
 
-def reward_figure(series, path):
-    """The 12 group rewards over sim time, one panel per motor."""
+def reward_figure(series, trial_ends_s, path):
+    """The 12 group rewards over sim time: one row per synapse group, red + / blue -."""
     times_s, values = series
-    figure, axes = plt.subplots(len(MOTORS), 1, figsize=(8, 5), sharex=True)
-    for ax, motor in zip(axes, MOTORS):
-        for kind in GROUP_KINDS:
-            column = GROUP_NAMES.index(f'{motor}/{kind}')
-            ax.step(times_s, values[:, column], where='post', linewidth=0.8, label=kind)
-        ax.set_ylabel(f'{motor} motor reward')
-        ax.axhline(0.0, color='grey', linewidth=0.5)
-    axes[0].legend(fontsize=7, ncol=3, loc='upper right')
-    axes[-1].set_xlabel('sim time (s)')
-    axes[0].set_title('reward per synapse group (/reward)', fontsize=10)
+    edges_s = np.append(times_s, times_s[-1] + (np.diff(times_s).min(initial=1.0) or 1.0))
+    limit = float(np.abs(values).max()) or 1.0
+    figure, ax = plt.subplots(figsize=(9, 4))
+    mesh = ax.pcolormesh(edges_s, np.arange(len(GROUP_NAMES) + 1), values.T, cmap='RdBu_r',
+                         vmin=-limit, vmax=limit, shading='flat')
+    ax.set_yticks(np.arange(len(GROUP_NAMES)) + 0.5, GROUP_NAMES, fontsize=7)
+    ax.invert_yaxis()
+    _mark_trial_ends(ax, trial_ends_s)
+    ax.set_xlabel('sim time (s)')
+    ax.set_title('reward per synapse group (/reward); dotted: trial ends', fontsize=10)
+    figure.colorbar(mesh, ax=ax, label='reward')
     figure.tight_layout()
     figure.savefig(path, dpi=100)
     plt.close(figure)
 
 
-def motor_rate_figure(series, path):
+def _mark_trial_ends(ax, trial_ends_s):
+    for end_s in trial_ends_s:
+        ax.axvline(end_s, color='black', linestyle=':', linewidth=1.5)
+
+
+def motor_rate_figure(series, trial_ends_s, path):
     """Left and right motor neuron firing rates over sim time."""
     times_s, values = series
-    figure, ax = plt.subplots(figsize=(8, 3))
+    figure, ax = plt.subplots(figsize=(9, 3))
     for column, motor in enumerate(MOTORS):
         ax.step(times_s, values[:, column], where='post', linewidth=0.8, label=motor)
+    _mark_trial_ends(ax, trial_ends_s)
     ax.set_xlabel('sim time (s)')
     ax.set_ylabel('rate (Hz)')
-    ax.set_title('motor neuron rates (/snn/motor_rates)', fontsize=10)
+    ax.set_title('motor neuron rates (/snn/motor_rates); dotted: trial ends', fontsize=10)
     ax.legend(fontsize=8)
     figure.tight_layout()
     figure.savefig(path, dpi=100)
     plt.close(figure)
 
 
+class Analysis(NamedTuple):
+    summary: dict           # summary.json
+    scenario: object        # the recorded Scenario
+    rewards: tuple | None   # (times_s, [n, 12]) of /reward
+    motor_rates: tuple | None
+    trial_ends_s: list      # sim time of each trial's last step
+
+
 def analyze(bag_path, movement_threshold_deg=None):
-    """(summary dict, bag, scenario, reward series, motor rate series) of one bag."""
+    """The Analysis of one bag; BagReadError or AnalysisError say what is wrong with it."""
     bag = read_bag(bag_path)
     maps = bag.of(m.SCENARIO_MAP)
     if not maps:
         raise AnalysisError(f'bag {bag.path} has no {m.SCENARIO_MAP} message (the sim '
                             'latches it: was the recorder subscribed to every topic?)')
     scenario = scenario_from_map(bag.decode(maps[-1]).data)
-    states = trial_states(bag)
     if movement_threshold_deg is None:
         movement_threshold_deg = SteeringConfig.movement_threshold_deg
-    trials = recorded_trials(recorded_steps(bag), states, movement_threshold_deg)
+    steps, states = recorded_steps(bag), trial_states(bag)
+    trials = recorded_trials(steps, states, movement_threshold_deg)
     sr_learning, nmv_learning = phase_metrics(trials, 'learning')
     sr_testing, nmv_testing = phase_metrics(trials, 'testing')
     summary = {'bag': str(bag.path), 'complete': bag.complete,
                'scenario': scenario.number if scenario.number is not None else scenario.name,
                'movement_threshold_deg': movement_threshold_deg,
+               'trials_planned': max((state['trials'] for state in states.values()),
+                                     default=None),
                'sr_learning': sr_learning, 'sr_testing': sr_testing,
                'nmv_learning': nmv_learning, 'nmv_testing': nmv_testing, 'trials': trials}
-    return (summary, scenario, labelled_series(bag, m.REWARD, GROUP_NAMES),
-            labelled_series(bag, m.MOTOR_RATES, MOTORS))
+    return Analysis(summary, scenario, labelled_series(bag, m.REWARD, GROUP_NAMES),
+                    labelled_series(bag, m.MOTOR_RATES, MOTORS),
+                    [stamp / NS_PER_S for stamp, _, event in steps if event.outcome != 'running'])
+
+
+def write_figures(analysis, out, bag_name):
+    """trajectories.png, and rewards.png / motor_rates.png where the bag has them."""
+    summary, scenario = analysis.summary, analysis.scenario
+    written = [out / 'trajectories.png']
+    trajectory_figure(scenario, summary['trials'], written[-1],
+                      f'{scenario.name}: {len(summary["trials"])} trials from {bag_name}')
+    if analysis.rewards is not None:
+        written.append(out / 'rewards.png')
+        reward_figure(analysis.rewards, analysis.trial_ends_s, written[-1])
+    if analysis.motor_rates is not None:
+        written.append(out / 'motor_rates.png')
+        motor_rate_figure(analysis.motor_rates, analysis.trial_ends_s, written[-1])
+    return written
 
 
 def _percent(fraction):
@@ -177,29 +212,24 @@ def _number(value):
 def cli_analyze(args):
     """`snn-nav analyze BAG [--out DIR]`: summary.json and figures in DIR."""
     try:
-        summary, scenario, rewards, rates = analyze(args.bag, args.movement_threshold_deg)
+        analysis = analyze(args.bag, args.movement_threshold_deg)
     except (BagReadError, AnalysisError, ScenarioError) as error:
         print(f'snn-nav analyze: {error}', file=sys.stderr)
         return 2
-    out = Path(args.out)
+    summary, scenario, out = analysis.summary, analysis.scenario, Path(args.out)
     try:
         out.mkdir(parents=True, exist_ok=True)
         (out / 'summary.json').write_text(json.dumps(summary))
-        written = [out / 'summary.json', out / 'trajectories.png']
-        trajectory_figure(scenario, summary['trials'], written[-1],
-                          f'{scenario.name}: {len(summary["trials"])} trials from {args.bag}')
-        if rewards is not None:
-            written.append(out / 'rewards.png')
-            reward_figure(rewards, written[-1])
-        if rates is not None:
-            written.append(out / 'motor_rates.png')
-            motor_rate_figure(rates, written[-1])
+        written = [out / 'summary.json', *write_figures(analysis, out, Path(args.bag).name)]
     except OSError as error:
         print(f'snn-nav analyze: --out {out}: {error.strerror}', file=sys.stderr)
         return 2
     if not summary['complete']:
         print(f'note: {args.bag} has no summary (the recording was cut short); '
               'analysed every message it keeps')
+    if summary['trials_planned'] not in (None, len(summary['trials'])):
+        print(f'note: the bag holds {len(summary["trials"])} of the run\'s '
+              f'{summary["trials_planned"]} trials')
     phases = [t['phase'] for t in summary['trials']]
     print(f'{len(phases)} trials ({phases.count("learning")} learning, '
           f'{phases.count("testing")} testing) in {scenario.name}')

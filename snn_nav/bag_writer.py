@@ -16,6 +16,7 @@ write that fails (a full disk) truncates the file to the last whole record and r
 import errno
 import os
 import time
+from contextlib import suppress
 from pathlib import Path
 
 import yaml
@@ -62,7 +63,8 @@ class _FileSink:
                 view = view[written:]
                 self.position += written
         except OSError:
-            os.ftruncate(self.fd, start)
+            with suppress(OSError):          # a device (/dev/full) cannot be truncated
+                os.ftruncate(self.fd, start)
             self.position = start
             raise
         return len(data)
@@ -208,10 +210,10 @@ class BagWriter:
         except OSError as error:
             self.closed = True
             os.close(self._sink.fd)
-            kept = (f'it keeps the {self.flushed_message_count} of {self.message_count} '
-                    'messages written before, without a summary (read it with '
-                    '`snn-nav analyze`, or repair it with `mcap recover`)')
-            if error.errno == errno.ENOSPC:
+            kept = (f'the file keeps {self.flushed_message_count} of the {self.message_count} '
+                    'messages recorded, without a summary (`snn-nav analyze` reads it; '
+                    '`mcap recover` repairs it)')
+            if error.errno in (errno.ENOSPC, errno.EDQUOT):
                 raise DiskFullError(f'disk full writing bag {self.path}: {kept}') from None
             raise BagWriteError(f'writing bag {self.path} failed ({error.strerror}): '
                                 f'{kept}') from None

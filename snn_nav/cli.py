@@ -88,8 +88,9 @@ def _add_bench(sub):
 
 def _add_analyze(sub):
     analyze = sub.add_parser('analyze', help='trials, SR, N_mv and figures from an MCAP bag')
-    analyze.add_argument('bag')
-    analyze.add_argument('--out', default='runs/analysis')
+    analyze.add_argument('bag', help='an MCAP bag (recorder_node, run_experiment.py --record)')
+    analyze.add_argument('--out', default='runs/analysis',
+                         help='folder for summary.json and the figures')
     analyze.add_argument('--movement-threshold-deg', type=float,
                          help='|theta| above which a step is a steering movement, as the run '
                               'was configured (default: the presets\' 1.0)')
@@ -98,10 +99,13 @@ def _add_analyze(sub):
 
 def _add_replay(sub):
     replay = sub.add_parser('replay', help='republish an MCAP bag onto its topics')
-    replay.add_argument('bag')
-    replay.add_argument('--rate', type=float, default=1.0)
-    replay.add_argument('--topics', nargs='+')
-    replay.set_defaults(handler=_handler('snn_nav.replay:cli_replay'))
+    replay.add_argument('bag', help='an MCAP bag (recorder_node, run_experiment.py --record)')
+    replay.add_argument('--rate', type=float, default=1.0,
+                        help='speed factor of the recorded timeline (2: twice as fast)')
+    replay.add_argument('--topics', nargs='+', help='replay only these topics (default: all)')
+    replay.add_argument('--wait-s', type=float, default=2.0,
+                        help='wait up to this long for every topic to have a subscriber')
+    replay.set_defaults(handler=_handler('snn_nav.nodes.player:cli_replay'))
 
 
 def build_parser():

@@ -2,7 +2,7 @@
 
 Over ROS one step k is spread over several topics: the sensor messages and the trial
 event (stamped with step k's sim time) and, for the SNN, the reward (a
-Float32MultiArray, which has no stamp). Lockstep exactness rests on two rules:
+Float64MultiArray, which has no stamp). Lockstep exactness rests on two rules:
 - stamped parts are matched by stamp; a stamp is delivered once, so the copies the
   simulator republishes for late joiners are dropped;
 - unstamped parts are matched by sequence: their publisher sends exactly one per
@@ -37,7 +37,7 @@ class StepAssembler:
             if stamp_ns is None:
                 raise ValueError(f'part {part!r} is stamped: give its stamp_ns')
             if self.last_stamp_ns is None or stamp_ns > self.last_stamp_ns:
-                self._pending.setdefault(stamp_ns, {})[part] = value
+                self._pending.setdefault(stamp_ns, {}).setdefault(part, value)
         else:
             raise ValueError(f'unknown part {part!r}; parts: {self.stamped + self.sequenced}')
         return self._complete()

@@ -45,6 +45,16 @@ def split_type_name(type_name):
     return parts[0], parts[1]
 
 
+def message_class(type_name):
+    """The generated Python class of 'pkg/msg/Type' (what rclpy publishes and subscribes)."""
+    package, name = split_type_name(type_name)
+    try:
+        return getattr(importlib.import_module(f'{package}.msg'), name)
+    except (ImportError, AttributeError):
+        raise SchemaError(f'message type {package}/msg/{name}: no Python class '
+                          f'{package}.msg.{name} installed') from None
+
+
 def _module_prefix(package):
     """The install prefix above the package's Python module, or None (not installed)."""
     try:

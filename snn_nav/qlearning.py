@@ -63,7 +63,7 @@ def q_reward(obs, outcome, cfg):
 
 def td_update(q, state, action, reward, next_state, cfg):
     """One Q-learning backup of q[state, action]; next_state None means terminal."""
-    bootstrap = 0.0 if next_state is None else cfg.discount * float(q[next_state].max())
+    bootstrap = 0.0 if next_state is None else cfg.discount * max(q[next_state].tolist())
     q[state, action] += cfg.alpha * (reward + bootstrap - q[state, action])
 
 
@@ -97,9 +97,10 @@ class QLearningAgent:
         """Epsilon-greedy while learning, greedy while testing; ties broken at random."""
         if learning and self.rng.random() < self.cfg.epsilon:
             return int(self.rng.integers(len(ACTIONS_DEG)))
-        values = self.q[state]
-        best = np.flatnonzero(values == values.max())
-        return int(best[0]) if best.size == 1 else int(self.rng.choice(best))
+        values = self.q[state].tolist()          # plain floats: 3 values, no numpy overhead
+        best_value = max(values)
+        best = [action for action, value in enumerate(values) if value == best_value]
+        return best[0] if len(best) == 1 else best[int(self.rng.integers(len(best)))]
 
     def save(self, path):
         """The table, the config and the policy stream's state, as plain arrays."""

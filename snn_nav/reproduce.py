@@ -5,6 +5,7 @@ summary gives, per method and scenario, the mean over seeds and its 95% t-interv
 beside the paper's single-seed number.
 """
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -138,8 +139,12 @@ def cli_reproduce(args):
          '--scenarios ' + ' '.join(args.scenarios), f'--out {args.out}']
         + (['--quick'] if args.quick else []) + (['--figures'] if args.figures else [])
         + ([f'--ablation {args.ablation}'] if args.ablation else [])))
-    reproduce(args.methods, args.scenarios, seeds, args.out, workers=args.workers,
-              scheduler=args.scheduler, quick=args.quick, figures=args.figures,
-              ablation=args.ablation, command=command)
+    try:
+        reproduce(args.methods, args.scenarios, seeds, args.out, workers=args.workers,
+                  scheduler=args.scheduler, quick=args.quick, figures=args.figures,
+                  ablation=args.ablation, command=command)
+    except sweep.SweepError as error:      # unreachable scheduler, or a run that failed
+        print(f'snn-nav reproduce: {error}', file=sys.stderr)
+        return 2
     print((Path(args.out) / 'table.md').read_text())
     return 0

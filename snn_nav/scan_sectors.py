@@ -16,6 +16,7 @@ A sector with no measurement at all reads no echo: the sensor saw nothing there.
 Our own simulator publishes one beam per sector centre, so its scans pass through
 unchanged (bit for bit, as float32).
 """
+import functools
 import math
 
 import numpy as np
@@ -40,6 +41,14 @@ def sector_of_beams(angles_rad):
     return index
 
 
+@functools.lru_cache(maxsize=32)
+def _scan_sectors(angle_min_rad, angle_increment_rad, n_beams):
+    """sector_of_beams of one scan geometry (a sensor's geometry never changes)."""
+    sectors = sector_of_beams(beam_angles_rad(angle_min_rad, angle_increment_rad, n_beams))
+    sectors.setflags(write=False)
+    return sectors
+
+
 def reduce_scan(ranges_m, angle_min_rad, angle_increment_rad, range_min_m, range_max_m):
     """The five sector ranges (float32 metres, right to left) of one LaserScan.
 
@@ -58,15 +67,12 @@ def reduce_scan(ranges_m, angle_min_rad, angle_increment_rad, range_min_m, range
     if not 0.0 <= range_min_m <= range_max_m:
         raise ValueError(f'scan needs 0 <= range_min <= range_max, got {range_min_m}, '
                          f'{range_max_m}')
-    readings = np.full(ranges.shape, np.nan, dtype=np.float32)
-    in_limits = (ranges >= np.float32(range_min_m)) & (ranges <= np.float32(range_max_m))
-    readings[in_limits] = ranges[in_limits]
+    readings = ranges.copy()
+    readings[(ranges < np.float32(range_min_m)) | (ranges > np.float32(range_max_m))] = np.nan
     readings[ranges == np.inf] = NO_ECHO_M
     readings[ranges == -np.inf] = np.float32(0.0)
-    sectors = sector_of_beams(beam_angles_rad(angle_min_rad, angle_increment_rad, ranges.size))
+    sectors = _scan_sectors(float(angle_min_rad), float(angle_increment_rad), ranges.size)
+    used = (sectors >= 0) & ~np.isnan(readings)
     result = np.full(len(ULTRASONIC_BEARINGS_DEG), NO_ECHO_M, dtype=np.float32)
-    for sector in range(len(ULTRASONIC_BEARINGS_DEG)):
-        valid = readings[(sectors == sector) & ~np.isnan(readings)]
-        if valid.size:
-            result[sector] = min(valid.min(), NO_ECHO_M)
+    np.minimum.at(result, sectors[used], readings[used])
     return result

@@ -187,16 +187,16 @@ class SNNAgent:
         """The agent `save` wrote, continuing exactly where it stopped."""
         with np.load(path, allow_pickle=False) as data:
             cfg = config_module.from_yaml(str(data['config_yaml']))
+            layout = build_layout(cfg.network)
+            for name, expected in (('m_ih', layout.bound_ih_mv), ('m_ho', layout.bound_ho_mv)):
+                if data[name].shape != expected.shape:
+                    raise ValueError(f'{path}: {name} has shape {data[name].shape}, its '
+                                     f'config needs {expected.shape}')
             state = json.loads(str(data['rng_state_json']))
             bit_generator = getattr(np.random, state['bit_generator'])()
             bit_generator.state = state
             agent = cls(cfg, np.random.Generator(bit_generator),
                         magnitudes=(data['m_ih'].copy(), data['m_ho'].copy()))
-            for name, expected in (('m_ih', agent.layout.bound_ih_mv),
-                                   ('m_ho', agent.layout.bound_ho_mv)):
-                if data[name].shape != expected.shape:
-                    raise ValueError(f'{path}: {name} has shape {data[name].shape}, the '
-                                     f'config needs {expected.shape}')
             for name in STATE_ARRAYS:
                 agent.state[name][...] = data[f'state_{name}']
         return agent

@@ -63,14 +63,18 @@ class InProcess:
         results = []
         with _progress_bar(len(specs), progress) as bar:
             for spec in specs:
-                results.append(_checked(run_spec, spec))
+                results.append(_checked(spec, lambda: run_spec(spec)))
                 bar.update()
         return results
 
+    def close(self):
+        """Nothing to release: no processes were started."""
 
-def _checked(function, spec):
+
+def _checked(spec, result):
+    """`result()` (a run's outcome), with a failure named by the run's spec."""
     try:
-        return function(spec)
+        return result()
     except Exception as error:
         raise SweepError(f'run {spec_label(spec)} failed: {error}') from error
 
@@ -87,15 +91,14 @@ class LocalPool:
         with _progress_bar(len(specs), progress) as bar:
             for _ in concurrent.futures.as_completed(futures):
                 bar.update()
-        return [_checked(lambda _spec, future=future: future.result(), spec)
-                for spec, future in zip(specs, futures)]
+        return [_checked(spec, future.result) for spec, future in zip(specs, futures)]
 
     def close(self):
         self.executor.shutdown(cancel_futures=True)
 
 
 class DaskCluster:
-    """Runs submitted to a running `dask-scheduler`; its workers need snn_nav installed."""
+    """Runs sent to a running `dask scheduler`; its workers need this snn_nav installed."""
 
     def __init__(self, address):
         from distributed import Client
@@ -104,11 +107,11 @@ class DaskCluster:
         except (OSError, TimeoutError, ValueError) as error:
             raise SweepError(
                 f'cannot reach the Dask scheduler at {address!r} within '
-                f'{CONNECT_TIMEOUT_S} s ({error}); start one with `dask-scheduler` '
+                f'{CONNECT_TIMEOUT_S} s ({error}); start one with `dask scheduler` '
                 f'(see docs/scaling.md) or leave out --scheduler to run locally') from None
         if not self.client.scheduler_info()['workers']:
             print(f'sweep: the scheduler at {address} has no workers yet; runs wait '
-                  f'for `dask-worker {address}`', file=sys.stderr)
+                  f'for `dask worker {address}`', file=sys.stderr)
 
     def map(self, specs, progress=True):
         from distributed import as_completed
@@ -120,8 +123,7 @@ class DaskCluster:
             with _progress_bar(len(specs), progress) as bar:
                 for _ in as_completed(futures, loop=self.client.loop):
                     bar.update()
-            return [_checked(lambda _spec, future=future: future.result(), spec)
-                    for spec, future in zip(specs, futures)]
+            return [_checked(spec, future.result) for spec, future in zip(specs, futures)]
         finally:
             self.client.cancel(futures)
 
@@ -143,8 +145,7 @@ def runner(workers=1, scheduler=None):
     try:
         yield place
     finally:
-        if hasattr(place, 'close'):
-            place.close()
+        place.close()
 
 
 def run_many(specs, workers=1, scheduler=None, progress=True):

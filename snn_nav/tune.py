@@ -22,6 +22,7 @@ from pathlib import Path
 
 import yaml
 
+from sim_node.scenario import ScenarioError, load_scenario
 from snn_nav import config, sweep
 
 NMV_TIE_BREAK = 1e-6
@@ -109,10 +110,12 @@ def open_storage(url):
     network = url.startswith(('postgresql', 'mysql'))
     engine_kwargs = {'connect_args': {'connect_timeout': CONNECT_TIMEOUT_S}} if network else {}
     try:
-        return optuna.storages.RDBStorage(
-            url, engine_kwargs=engine_kwargs, heartbeat_interval=HEARTBEAT_S,
-            grace_period=GRACE_S,
-            failed_trial_callback=optuna.storages.RetryFailedTrialCallback(max_retry=1))
+        with warnings.catch_warnings():     # heartbeats are 'experimental' since Optuna 2.8
+            warnings.simplefilter('ignore', optuna.exceptions.ExperimentalWarning)
+            return optuna.storages.RDBStorage(
+                url, engine_kwargs=engine_kwargs, heartbeat_interval=HEARTBEAT_S,
+                grace_period=GRACE_S, heartbeat_stale_trial_callback=(
+                    optuna.storages.RetryHeartbeatStaleTrialCallback(max_retry=1)))
     except ImportError as error:
         raise TuneError(f'--storage {shown}: its database driver is not installed ({error}); '
                         f'for PostgreSQL: pip install psycopg2-binary') from None
@@ -192,7 +195,7 @@ def save_plots(study, out_dir):
 
 def tune(method, scenario, trials, seeds, out_dir, storage=None, study_name=None,
          scheduler=None, workers=1, n_learn=None, n_test=None):
-    """Run the study up to `trials` complete trials; write best.yaml and the plots."""
+    """Run the study up to `trials` complete trials; (study, files written: best.yaml, plots)."""
     import optuna
     seeds = list(seeds)
     if trials < 0:
@@ -206,8 +209,12 @@ def tune(method, scenario, trials, seeds, out_dir, storage=None, study_name=None
     if n_test is not None and n_test < 1:
         raise TuneError(f'--test must be >= 1 (the objective is testing SR), got {n_test}')
     try:
+        load_scenario(str(scenario))
+    except ScenarioError as error:
+        raise TuneError(f'--scenario {scenario!r}: {error}') from None
+    try:
         config.method_config(method, nested({p.path: p.low for p in search_space(method)}))
-    except (config.ConfigError, ValueError) as error:
+    except ValueError as error:
         raise TuneError(f'search space of {method} does not fit its config: {error}') from None
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -228,16 +235,16 @@ def tune(method, scenario, trials, seeds, out_dir, storage=None, study_name=None
     if not complete_trials(study):
         raise TuneError(f'study {study_name!r} has no complete trial yet')
     (out_dir / 'best.yaml').write_text(best_yaml(study))
-    save_plots(study, out_dir)
-    return study
+    return study, [out_dir / 'best.yaml'] + save_plots(study, out_dir)
 
 
 def cli_tune(args):
     try:
         seeds = range(args.first_seed, args.first_seed + args.seeds)
-        study = tune(args.method, args.scenario, args.trials, seeds, args.out,
-                     storage=args.storage, study_name=args.study, scheduler=args.scheduler,
-                     workers=args.workers, n_learn=args.learn, n_test=args.test)
+        study, written = tune(args.method, args.scenario, args.trials, seeds, args.out,
+                              storage=args.storage, study_name=args.study,
+                              scheduler=args.scheduler, workers=args.workers,
+                              n_learn=args.learn, n_test=args.test)
     except (TuneError, sweep.SweepError) as error:
         print(f'snn-nav tune: {error}', file=sys.stderr)
         return 2
@@ -246,6 +253,6 @@ def cli_tune(args):
           f'{best.user_attrs["sr_testing"]:.3f}, N_mv {best.user_attrs["nmv_testing"]:.2f}')
     for path, value in best.params.items():
         print(f'  {path}: {value:.6g}')
-    print(f'written: {Path(args.out) / "best.yaml"} (snn-nav run --config), history.png, '
-          f'importance.png')
+    print('written: ' + ', '.join(str(path) for path in written)
+          + ' (best.yaml: for snn-nav run --config)')
     return 0

@@ -66,8 +66,22 @@ def test_field_types_resolve_relative_names_and_skip_primitives_and_constants():
         ('builtin_interfaces', 'Time')]
 
 
+def test_definitions_are_found_through_ament_prefix_path_too(tmp_path, monkeypatch):
+    """A sourced ROS install or colcon workspace: <prefix>/share/<pkg>/msg."""
+    folder = tmp_path / 'share' / 'bag_test_msgs' / 'msg'
+    folder.mkdir(parents=True)
+    (folder / 'Probe.msg').write_text('std_msgs/Header header\nPoint2 tip\n')
+    (folder / 'Point2.msg').write_text('float32 x\nfloat32 y\n')
+    monkeypatch.setenv('AMENT_PREFIX_PATH', str(tmp_path))
+    text = ros2msg_definition('bag_test_msgs/msg/Probe')
+    assert text.startswith('std_msgs/Header header\nPoint2 tip\n')
+    assert f'{SEPARATOR}\nMSG: bag_test_msgs/Point2\nfloat32 x\nfloat32 y\n' in text
+    assert f'{SEPARATOR}\nMSG: builtin_interfaces/Time\n' in text   # from the venv
+
+
 def test_unknown_type_names_the_type_and_the_folders_searched():
-    with pytest.raises(SchemaError, match=r'nav_msgs/msg/NoSuchType: no NoSuchType.msg in .*share'):
+    with pytest.raises(SchemaError,
+                       match=r'nav_msgs/msg/NoSuchType: no NoSuchType.msg in .*share'):
         ros2msg_definition('nav_msgs/msg/NoSuchType')
     with pytest.raises(ValueError, match='expected "pkg/msg/Type"'):
         ros2msg_definition('Odometry')
@@ -121,7 +135,8 @@ def test_a_file_cut_after_a_flush_keeps_every_flushed_message(tmp_path):
     bag.close()
     cut = read_bag(on_disk)
     assert not cut.complete
-    assert [cut.decode(m).pose.covariance[0] for m in cut.messages] == [float(i) for i in range(10)]
+    assert [cut.decode(msg).pose.covariance[0] for msg in cut.messages] == \
+        [float(i) for i in range(10)]
     assert read_bag(path).complete and len(read_bag(path).messages) == 15
 
 
@@ -178,7 +193,7 @@ def test_a_full_disk_closes_the_bag_as_far_as_it_got(tmp_path):
     report = json.loads(result.stdout)
     assert report['error'].startswith(f'disk full writing bag {disk}/run.mcap')
     assert report['flushed'] > 0
-    assert f'keeps the {report["flushed"]} of' in report['error']
+    assert f'the file keeps {report["flushed"]} of the' in report['error']
     assert report['read_back'] == report['flushed']
 
 

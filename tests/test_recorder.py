@@ -1,5 +1,4 @@
 """recorder_node over DDS: latched topics, clean stops, kill -9, bad paths and a full disk."""
-import itertools
 import os
 import shutil
 import signal
@@ -13,42 +12,20 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
 
-from snn_nav.bag_reader import read_bag
-from snn_nav.isolation import INSIDE_MARK
+from snn_nav.bag_reader import BagReadError, read_bag
 
 ROOT = Path(__file__).resolve().parents[1]
 PUBLISHER = ROOT / 'tests' / 'bag_publisher.py'
 COUNT = 40
-_domains = itertools.count(60)
-
-pytestmark = pytest.mark.skipif(
-    os.environ.get(INSIDE_MARK) != '1',
-    reason='DDS tests run inside `python -m snn_nav.isolation -- pytest` (make test)')
 
 
 @pytest.fixture
-def ros_env():
-    env = dict(os.environ, ROS_DOMAIN_ID=str(next(_domains)))
-    env['PYTHONUNBUFFERED'] = '1'
-    return env
-
-
-@pytest.fixture
-def processes():
-    """Every process a test starts, ended by its pid afterwards."""
-    started = []
-    yield started
-    for process in started:
-        if process.poll() is None:
-            process.kill()
-        process.wait(timeout=10)
-
-
-def start(processes, env, *argv, **kwargs):
-    process = subprocess.Popen([*argv], env=env, cwd=ROOT, stdout=subprocess.PIPE,
-                               stderr=subprocess.PIPE, text=True, **kwargs)
-    processes.append(process)
-    return process
+def processes(ros_domain, spawn):
+    """start(*argv) -> Popen with text stdout/stderr pipes, in this test's ROS domain."""
+    def start(*argv):
+        return spawn(list(argv), cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                     text=True, env=dict(os.environ, PYTHONUNBUFFERED='1'))
+    return start
 
 
 def recorder_argv(output, *extra):
@@ -60,24 +37,25 @@ def wait_for_messages(path, count, timeout_s=30.0):
     """Poll the (flushed) bag until it holds `count` messages."""
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
-        if path.exists() and path.stat().st_size > 0 and len(read_bag(path).messages) >= count:
-            return
+        try:
+            if len(read_bag(path).messages) >= count:
+                return
+        except BagReadError:
+            pass            # not created yet, or its header not yet written
         time.sleep(0.1)
     raise AssertionError(f'{path} never held {count} messages')
 
 
-def record(processes, env, output, *extra):
-    """Publisher and recorder running, with every published message flushed to the bag."""
-    start(processes, env, sys.executable, str(PUBLISHER), str(COUNT))
-    recorder = start(processes, env, *recorder_argv(output, *extra))
-    return recorder
+def record(processes, output, *extra):
+    """The test publisher and a recorder, running."""
+    processes(sys.executable, str(PUBLISHER), str(COUNT))
+    return processes(*recorder_argv(output, *extra))
 
 
 @pytest.mark.parametrize('signum', [signal.SIGINT, signal.SIGTERM], ids=['INT', 'TERM'])
-def test_a_stop_signal_closes_the_bag_that_both_readers_open(tmp_path, ros_env, processes,
-                                                              signum):
+def test_a_stop_signal_closes_the_bag_that_both_readers_open(tmp_path, processes, signum):
     output = tmp_path / 'run.mcap'
-    recorder = record(processes, ros_env, output)
+    recorder = record(processes, output)
     wait_for_messages(output, 2 * COUNT + 1)
     recorder.send_signal(signum)
     _, stderr = recorder.communicate(timeout=20)
@@ -100,9 +78,9 @@ def test_a_stop_signal_closes_the_bag_that_both_readers_open(tmp_path, ros_env, 
     assert counts == {'/odom': COUNT, '/clock': COUNT, '/scenario/map': 1}
 
 
-def test_the_topics_parameter_records_only_those_topics(tmp_path, ros_env, processes):
+def test_the_topics_parameter_records_only_those_topics(tmp_path, processes):
     output = tmp_path / 'some.mcap'
-    recorder = record(processes, ros_env, output, '--topics', '/odom', '/clock')
+    recorder = record(processes, output, '--topics', '/odom', '/clock')
     wait_for_messages(output, 2 * COUNT)
     recorder.send_signal(signal.SIGINT)
     recorder.communicate(timeout=20)
@@ -111,9 +89,9 @@ def test_the_topics_parameter_records_only_those_topics(tmp_path, ros_env, proce
                                        '/clock': 'rosgraph_msgs/msg/Clock'}
 
 
-def test_kill_9_keeps_every_message_flushed_before_it(tmp_path, ros_env, processes):
+def test_kill_9_keeps_every_message_flushed_before_it(tmp_path, processes):
     output = tmp_path / 'killed.mcap'
-    recorder = record(processes, ros_env, output)
+    recorder = record(processes, output)
     wait_for_messages(output, 2 * COUNT + 1)
     recorder.kill()
     recorder.wait(timeout=10)
@@ -126,9 +104,9 @@ def test_kill_9_keeps_every_message_flushed_before_it(tmp_path, ros_env, process
     assert bag.decode(bag.of('/scenario/map')[0]).data == 'scenario: bag test'
 
 
-def test_an_unwritable_output_is_one_clear_line(tmp_path, ros_env, processes):
+def test_an_unwritable_output_is_one_clear_line(tmp_path, processes):
     output = tmp_path / 'no' / 'such' / 'folder' / 'run.mcap'
-    recorder = start(processes, ros_env, *recorder_argv(output))
+    recorder = processes(*recorder_argv(output))
     _, stderr = recorder.communicate(timeout=30)
     assert recorder.returncode == 1
     assert f'recorder_node: cannot write bag {output}: No such file or directory' in stderr
@@ -136,22 +114,21 @@ def test_an_unwritable_output_is_one_clear_line(tmp_path, ros_env, processes):
 
 
 @pytest.mark.skipif(shutil.which('unshare') is None, reason='needs unshare for a small tmpfs')
-def test_a_disk_filling_mid_run_ends_the_recording_with_what_it_kept(tmp_path, ros_env,
-                                                                     processes):
+def test_a_disk_filling_mid_run_ends_the_recording_with_what_it_kept(tmp_path, processes):
     """The recorder writes onto a 128 KiB tmpfs of its own; the bag is copied out after."""
     disk, kept = tmp_path / 'disk', tmp_path / 'kept.mcap'
     disk.mkdir()
-    start(processes, ros_env, sys.executable, str(PUBLISHER), '400', '--noise')
+    processes(sys.executable, str(PUBLISHER), '400', '--noise')
     shell = (f'mount -t tmpfs -o size=128k tmpfs {disk} || exit 99; "$@"; status=$?; '
              f'cp {disk}/run.mcap {kept}; exit $status')
-    recorder = start(processes, ros_env, 'unshare', '-m', 'sh', '-c', shell, 'sh',
-                     *recorder_argv(disk / 'run.mcap'))
+    recorder = processes('unshare', '-m', 'sh', '-c', shell, 'sh',
+                         *recorder_argv(disk / 'run.mcap'))
     _, stderr = recorder.communicate(timeout=60)
     if recorder.returncode == 99:
         pytest.skip(f'cannot mount a tmpfs here: {stderr.strip()}')
     assert recorder.returncode == 1, stderr
     assert 'Traceback' not in stderr
     line = next(x for x in stderr.splitlines() if x.startswith('recorder_node: disk full'))
-    kept_count = int(line.split('keeps the ')[1].split()[0])
+    kept_count = int(line.split('the file keeps ')[1].split()[0])
     bag = read_bag(kept)
     assert kept_count > 0 and len(bag.of('/noise')) + len(bag.of('/scenario/map')) == kept_count

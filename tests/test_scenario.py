@@ -37,10 +37,11 @@ def test_shipped_scenarios_follow_spec_9(spec, schedule, snn, circles):
     assert len(scenario.start_circles) == circles
     assert scenario.target.size_px == (30.0, 30.0)
     assert scenario.robot_radius_px == 10.0
+
+
+def test_the_layouts_of_spec_9():
+    """Target central in 1; shapes of every kind in 2; one bottom-right start circle in 3."""
     assert {type(o) for o in load_scenario('2').obstacles} == {Box, Circle, Polygon}
-
-
-def test_scenario1_target_is_central_and_scenario3_starts_bottom_right():
     assert load_scenario('1').target.center_px == (400.0, 300.0)
     (circle,) = load_scenario('3').start_circles
     assert circle.x_px > 600 and circle.y_px < 150
@@ -56,9 +57,9 @@ def test_shipped_scenarios_are_solvable_even_for_a_robot_four_times_wider(spec):
 
 def _wall_with_gap(gap_px):
     """A wall across the arena at x = 400 with one gap centred at y = 300."""
-    half = gap_px / 2.0
-    return [{'type': 'box', 'center_px': [400, (300 - half) / 2], 'size_px': [20, 300 - half]},
-            {'type': 'box', 'center_px': [400, 600 - (300 - half) / 2], 'size_px': [20, 300 - half]}]
+    length = 300 - gap_px / 2.0
+    return [{'type': 'box', 'center_px': [400, length / 2], 'size_px': [20, length]},
+            {'type': 'box', 'center_px': [400, 600 - length / 2], 'size_px': [20, length]}]
 
 
 def test_a_gap_wide_enough_for_the_robot_is_passable(tmp_path):
@@ -148,7 +149,8 @@ def test_every_bad_field_is_named_with_its_problem(tmp_path, changes, field, pro
 
 
 @pytest.mark.parametrize('text,problem', [
-    ('', 'is empty'), ('obstacles: [unclosed', 'not valid YAML'), ('- 1\n- 2\n', 'must be a mapping')])
+    ('', 'is empty'), ('obstacles: [unclosed', 'not valid YAML'),
+    ('- 1\n- 2\n', 'must be a mapping')])
 def test_a_file_that_is_no_scenario_is_named(tmp_path, text, problem):
     path = tmp_path / 'broken.yaml'
     path.write_text(text)
@@ -183,3 +185,8 @@ def test_scenario_show_reports_bad_input(tmp_path, capsys, argv, problem):
     assert snn_nav(argv + ['--out', str(tmp_path / 'map.png')]) == 2
     assert problem in capsys.readouterr().err
     assert not (tmp_path / 'map.png').exists()
+
+
+def test_trial_counts_name_an_unknown_method():
+    with pytest.raises(ValueError, match="'S5'"):
+        load_scenario('1').trial_counts('S5')

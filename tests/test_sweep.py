@@ -90,11 +90,12 @@ def test_killed_worker_loses_no_run(cluster, pool_results):
             key: value for key, value in pool_run.items() if key in result}
 
 
-def test_unreachable_scheduler_is_a_clear_error():
-    with pytest.raises(sweep.SweepError, match=r"cannot reach the Dask scheduler at "
-                       r"'tcp://127.0.0.1:9' within 3 s"):
-        sweep.run_many([{'method': 'S4', 'scenario': 1, 'seed': 1000}],
-                       scheduler='tcp://127.0.0.1:9', progress=False)
+def test_unreachable_scheduler_is_a_clear_error(tmp_path, capsys):
+    assert main(QUICK_ARGS + ['--scheduler', 'tcp://127.0.0.1:9', '--out', str(tmp_path)]) == 2
+    error = capsys.readouterr().err
+    assert error.startswith("snn-nav reproduce: cannot reach the Dask scheduler at "
+                            "'tcp://127.0.0.1:9' within 3 s")
+    assert 'Traceback' not in error
 
 
 def test_bad_specs_are_named():

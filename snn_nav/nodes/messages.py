@@ -5,6 +5,8 @@ Every node builds and reads messages only through this module, so the wire forma
 from the three sensor messages is bit-identical to the one the world produced, which
 is what makes a ROS run and an in-process run follow the same trajectory.
 """
+import array
+import functools
 import math
 from typing import NamedTuple
 
@@ -16,7 +18,8 @@ from geometry_msgs.msg import Twist, Vector3Stamped
 from nav_msgs.msg import Odometry
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import LaserScan, Range
-from std_msgs.msg import Float32MultiArray, Float64MultiArray, MultiArrayDimension, String
+from std_msgs.msg import (Float32MultiArray, Float64MultiArray, MultiArrayDimension,
+                             MultiArrayLayout, String)
 
 from sim_node.observation import (PX_PER_M, TARGET_RANGE_PX, ULTRASONIC_BEARINGS_DEG,
                                   ULTRASONIC_RANGE_PX, Observation)
@@ -94,7 +97,8 @@ def scan_message(ranges_m, stamp_ns_):
     msg.angle_increment = _BEAM_STEP_RAD
     msg.range_min = 0.0
     msg.range_max = float(ULTRASONIC_RANGE_M)
-    msg.ranges = np.where(ranges < ULTRASONIC_RANGE_M, ranges, np.float32(np.inf)).tolist()
+    no_echo_as_inf = np.where(ranges < ULTRASONIC_RANGE_M, ranges, np.float32(np.inf))
+    msg.ranges = array.array('f', no_echo_as_inf.astype(np.float32).tobytes())
     return msg
 
 
@@ -151,8 +155,11 @@ def theta_from_angular_z(angular_z, period_s):
     """The steering angle (degrees) of a yaw rate: the exact inverse of angular_z_from_theta.
 
     -degrees(z * period) can be an ulp off the theta that produced z, so the float
-    that maps back onto z exactly is chosen among its neighbours: the world then moves
-    bit for bit as it does in one process.
+    that maps back onto z exactly is chosen among its neighbours (the shortest one
+    where several do): the world then moves bit for bit as it does in one process.
+    Two neighbouring floats can share one z, so this is exact for every theta of at
+    most 15 significant digits (what SNN rates and Q actions give) and at most 1 ulp
+    off otherwise.
     """
     estimate = -math.degrees(float(angular_z) * period_s)
     candidates = [estimate]
@@ -161,10 +168,8 @@ def theta_from_angular_z(angular_z, period_s):
         for _ in range(4):
             value = math.nextafter(value, direction)
             candidates.append(value)
-    for theta_deg in candidates:
-        if angular_z_from_theta(theta_deg, period_s) == angular_z:
-            return theta_deg
-    return estimate
+    exact = [theta for theta in candidates if angular_z_from_theta(theta, period_s) == angular_z]
+    return min(exact, key=lambda theta: len(repr(theta))) if exact else estimate
 
 
 def odom_message(pose_px, theta_deg, speed_m_s, period_s, stamp_ns_):
@@ -178,7 +183,8 @@ def odom_message(pose_px, theta_deg, speed_m_s, period_s, stamp_ns_):
     msg.pose.pose.position.y = y_px / PX_PER_M
     msg.pose.pose.orientation.z = math.sin(heading_rad / 2.0)
     msg.pose.pose.orientation.w = math.cos(heading_rad / 2.0)
-    msg.twist.twist = twist_from_theta(theta_deg, speed_m_s, period_s)
+    msg.twist.twist.linear.x = float(speed_m_s)
+    msg.twist.twist.angular.z = angular_z_from_theta(float(theta_deg), period_s)
     return msg
 
 
@@ -234,9 +240,16 @@ def labelled_array(values, labels, message_type=Float32MultiArray):
     if values.size != len(labels):
         raise ValueError(f'{values.size} values for {len(labels)} labels {list(labels)}')
     msg = message_type()
-    msg.layout.dim = [MultiArrayDimension(label=label, size=1, stride=1) for label in labels]
+    msg.layout = _layout(tuple(labels))
     msg.data = values.tolist()
     return msg
+
+
+@functools.lru_cache(maxsize=16)
+def _layout(labels):
+    """One layout per label set (built once: messages are serialized at publish)."""
+    return MultiArrayLayout(dim=[MultiArrayDimension(label=label, size=1, stride=1)
+                                 for label in labels])
 
 
 def array_from_labelled(msg, labels):

@@ -10,7 +10,6 @@ before). SIGINT and SIGTERM close the bag with its summary; the bag is flushed e
 Usage: recorder_node [--output FILE.mcap] [--topics T ...] [--ros-args -p name:=value ...]
 """
 import argparse
-import importlib
 import signal
 import sys
 from functools import partial
@@ -24,16 +23,20 @@ from rclpy.signals import SignalHandlerOptions
 from rcl_interfaces.msg import ParameterDescriptor
 
 from snn_nav.bag_writer import BagWriteError, BagWriter, offered_qos
+from snn_nav.mcap_schema import SchemaError, message_class
 from snn_nav.message_time import MessageClock
+from snn_nav.nodes.runtime import Param
 
-# rclpy's own graph topics, not part of a run.
-DEFAULT_EXCLUDED = ['/rosout', '/parameter_events']
-
-
-def message_class(type_name):
-    """The rclpy message class of 'pkg/msg/Type'."""
-    package, _, name = type_name.split('/')
-    return getattr(importlib.import_module(f'{package}.msg'), name)
+PARAMETERS = (
+    Param('output', 'bags/run.mcap', 'MCAP file to write (overwritten)'),
+    Param('topics', [], 'topics to record (empty: every topic in the graph)'),
+    Param('exclude_topics', ['/rosout', '/parameter_events'], 'topics never recorded'),
+    Param('compression', 'zstd', 'chunk compression: zstd, lz4 or none'),
+    Param('flush_period_s', 0.5, 'seconds a message may wait before its chunk is written '
+          '(what a SIGKILL can lose)'),
+    Param('discovery_period_s', 0.1, 'seconds between looks at the graph for new topics'),
+    Param('queue_depth', 1000, 'messages a subscription buffers while the recorder is busy'),
+)
 
 
 def as_offered_qos(qos):
@@ -62,22 +65,13 @@ class RecorderNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('recorder', **kwargs)
-        self.declare_parameter('output', 'bags/run.mcap', ParameterDescriptor(
-            description='MCAP file to write (overwritten)'))
-        self.declare_parameter('topics', Parameter.Type.STRING_ARRAY, ParameterDescriptor(
-            description='topics to record; unset or empty: every topic in the graph'))
-        self.declare_parameter('exclude_topics', DEFAULT_EXCLUDED, ParameterDescriptor(
-            description='topics never recorded'))
-        self.declare_parameter('compression', 'zstd', ParameterDescriptor(
-            description='chunk compression: zstd, lz4 or none'))
-        self.declare_parameter('flush_period_s', 0.5, ParameterDescriptor(
-            description='seconds between chunk flushes (what a SIGKILL can lose)'))
-        self.declare_parameter('discovery_period_s', 0.1, ParameterDescriptor(
-            description='seconds between looks at the graph for new topics'))
-        self.declare_parameter('queue_depth', 1000, ParameterDescriptor(
-            description='messages a subscription buffers while the recorder is busy'))
+        for param in PARAMETERS:
+            # An empty list would be declared a byte array: name the type instead.
+            default = Parameter.Type.STRING_ARRAY if param.default == [] else param.default
+            self.declare_parameter(param.name, default, ParameterDescriptor(
+                description=param.description, read_only=True))
 
-        self.topics = list(self.get_parameter_or('topics').value or [])
+        self.topics = list(self.get_parameter_or('topics').value or [])   # unset: all
         self.excluded = set(self.get_parameter('exclude_topics').value)
         self.queue_depth = self.get_parameter('queue_depth').value
         self.writer = BagWriter(self.get_parameter('output').value,
@@ -105,8 +99,14 @@ class RecorderNode(Node):
                 continue        # only subscribers so far: the QoS to match is unknown
             type_name = types[0]
             publisher_qos = [p.qos_profile for p in publishers]
-            self.writer.add_topic(topic, type_name, [as_offered_qos(q) for q in publisher_qos],
-                                  str(publishers[0].topic_type_hash))
+            try:
+                self.writer.add_topic(topic, type_name,
+                                      [as_offered_qos(q) for q in publisher_qos],
+                                      str(publishers[0].topic_type_hash))
+            except SchemaError as error:
+                self.get_logger().warning(f'not recording {topic}: {error}')
+                self.excluded.add(topic)
+                continue
             self.recorded[topic] = self.create_subscription(
                 message_class(type_name), topic, partial(self.on_message, topic, type_name),
                 subscription_qos(publisher_qos, self.queue_depth), raw=True)
@@ -148,10 +148,13 @@ def drain(node, quiet_s=0.05):
 
 def parse_arguments(argv):
     """Our own options (ROS arguments removed); they become parameter overrides."""
+    parameters = '\n'.join(f'  {p.name} (default {p.default!r}): {p.description}'
+                           for p in PARAMETERS)
     parser = argparse.ArgumentParser(
         prog='recorder_node', description=__doc__.split('\n\n')[0],
-        epilog='ROS parameters: output, topics, exclude_topics, compression, '
-               'flush_period_s, discovery_period_s, queue_depth')
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog='ROS parameters (--ros-args -p NAME:=VALUE or --params-file FILE.yaml):\n'
+               + parameters)
     parser.add_argument('--output', help='MCAP file to write (parameter output)')
     parser.add_argument('--topics', nargs='+', help='topics to record (parameter topics)')
     args = parser.parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
@@ -174,7 +177,7 @@ def main(argv=None):
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     try:
         node = RecorderNode(parameter_overrides=overrides)
-    except BagWriteError as error:
+    except (BagWriteError, ValueError) as error:
         print(f'recorder_node: {error}', file=sys.stderr)
         rclpy.try_shutdown()
         return 1

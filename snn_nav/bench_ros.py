@@ -1,0 +1,67 @@
+"""`snn-nav bench --ros`: what running over ROS costs, side by side with one process.
+
+The same S4 session (scenario 1, seed 0) is played twice: in process
+(`experiment.Session.run`, construction excluded) and by the launcher's stack in a
+loopback-only namespace (the conductor's session_wall_s: from resuming trial 1 to the
+last outcome, so start-up, JIT warm-up in the nodes and discovery are excluded).
+The ratio ROS / in-process is the overhead of lockstep over DDS (target <= 1.5).
+Both runs must give the same result.json, or the figure means nothing.
+"""
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from snn_nav.experiment import Session
+
+METHOD, SCENARIO, SEED = 'S4', '1', 0
+N_LEARN, N_TEST = 5, 5
+
+
+def in_process_s():
+    """(wall seconds of Session.run, result) after a one-trial warm-up of the JIT."""
+    Session(METHOD, SCENARIO, SEED).run(1, 0, progress=False)
+    session = Session(METHOD, SCENARIO, SEED)
+    start = time.perf_counter()
+    result = session.run(N_LEARN, N_TEST, progress=False)
+    return time.perf_counter() - start, result
+
+
+def ros_s(out_dir):
+    """(session_wall_s of the ROS stack, result) from one launcher run."""
+    argv = [sys.executable, '-m', 'snn_nav.launch', '--isolated', '--method', METHOD,
+            '--scenario', SCENARIO, '--seed', str(SEED), '--learn', str(N_LEARN),
+            '--test', str(N_TEST), '--out', str(out_dir)]
+    run = subprocess.run(argv, capture_output=True, text=True)
+    if run.returncode != 0:
+        raise RuntimeError(f'the ROS stack failed (exit {run.returncode}):\n{run.stderr[-3000:]}')
+    timing = json.loads((Path(out_dir) / 'timing.json').read_text())
+    return timing['session_wall_s'], json.loads((Path(out_dir) / 'result.json').read_text())
+
+
+def measure():
+    with tempfile.TemporaryDirectory() as out_dir:
+        ros_wall_s, ros_result = ros_s(out_dir)
+    in_process_wall_s, result = in_process_s()
+    steps = sum(trial['steps'] for trial in result['trials'])
+    return {'method': METHOD, 'scenario': SCENARIO, 'seed': SEED, 'trials': N_LEARN + N_TEST,
+            'steps': steps, 'in_process_s': in_process_wall_s, 'ros_s': ros_wall_s,
+            'ros_over_in_process': ros_wall_s / in_process_wall_s,
+            'ros_ms_per_step_overhead': 1e3 * (ros_wall_s - in_process_wall_s) / steps,
+            'same_result': ros_result == json.loads(json.dumps(result))}
+
+
+def cli_bench_ros(args):
+    figures = measure()
+    print(f'{METHOD} scenario {SCENARIO} seed {SEED}: {figures["trials"]} trials, '
+          f'{figures["steps"]} steps')
+    print(f'  in process     {figures["in_process_s"]:8.2f} s')
+    print(f'  over ROS 2     {figures["ros_s"]:8.2f} s   (start-up excluded)')
+    print(f'  ROS / in-process = {figures["ros_over_in_process"]:.2f} (target <= 1.5); '
+          f'{figures["ros_ms_per_step_overhead"]:.2f} ms per step over DDS; '
+          f'same result.json: {figures["same_result"]}')
+    if args.json:
+        Path(args.json).write_text(json.dumps(figures, indent=2))
+    return 0 if figures['same_result'] else 1

@@ -1,0 +1,56 @@
+"""Shared fixtures: DDS isolation per test, and processes that always end."""
+import itertools
+import os
+import signal
+import subprocess
+import sys
+
+import pytest
+
+from snn_nav import isolation
+
+_domain_ids = itertools.count(1)
+MAX_DOMAIN_ID = 200          # Fast DDS port arithmetic allows up to 232
+
+
+@pytest.fixture
+def ros_domain(monkeypatch):
+    """A ROS_DOMAIN_ID no other test of this session uses (and localhost discovery).
+
+    DDS must only run inside a loopback-only network namespace (`make test`, or
+    `python -m snn_nav.isolation -- python -m pytest ...`).
+    """
+    if os.environ.get(isolation.INSIDE_MARK) != '1':
+        pytest.fail('this test talks DDS: run it inside a loopback-only namespace, e.g. '
+                    '`.venv/bin/python -m snn_nav.isolation -- .venv/bin/python -m pytest ...`')
+    domain_id = next(_domain_ids) % MAX_DOMAIN_ID + 1
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(domain_id))
+    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    return domain_id
+
+
+@pytest.fixture
+def spawn():
+    """spawn(argv, **popen_kwargs) -> Popen; every process is ended by its pid at teardown."""
+    started = []
+
+    def start(argv, **kwargs):
+        process = subprocess.Popen(argv, **kwargs)
+        started.append(process)
+        return process
+
+    yield start
+    for process in started:
+        if process.poll() is None:
+            process.send_signal(signal.SIGINT)
+    for process in started:
+        try:
+            process.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+
+
+@pytest.fixture
+def python():
+    return sys.executable

@@ -1,0 +1,97 @@
+"""`snn-nav analyze`: the trials, SR and N_mv of a bag equal what the run reported."""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+from recorded_run import EXPECTED_TRIALS, write_run_bag
+from snn_nav.analysis import analyze
+from snn_nav.bag_writer import BagWriter
+from snn_nav.cli import main as snn_nav
+
+ROOT = Path(__file__).resolve().parents[1]
+SAMPLE = ROOT / 'bags' / 'sample.mcap'
+RESULT_KEYS = ('sr_learning', 'sr_testing', 'nmv_learning', 'nmv_testing', 'trials')
+PNG_MAGIC = b'\x89PNG'
+
+
+def test_a_hand_made_run_gives_its_hand_counted_trials_and_figures(tmp_path, capsys):
+    bag = tmp_path / 'run.mcap'
+    write_run_bag(bag)
+    assert snn_nav(['analyze', str(bag), '--out', str(tmp_path / 'out')]) == 0
+    summary = json.loads((tmp_path / 'out' / 'summary.json').read_text())
+    assert summary['trials'] == EXPECTED_TRIALS        # republished steps counted once
+    assert (summary['sr_learning'], summary['sr_testing']) == (0.0, 1.0)
+    assert (summary['nmv_learning'], summary['nmv_testing']) == (1.0, 2.0)
+    assert summary['scenario'] == 1 and summary['complete']
+    assert summary['trials_planned'] == 3       # the third had not ended
+    for figure in ('trajectories.png', 'rewards.png', 'motor_rates.png'):
+        assert (tmp_path / 'out' / figure).read_bytes()[:4] == PNG_MAGIC
+    printed = capsys.readouterr().out
+    assert "note: the bag holds 2 of the run's 3 trials" in printed
+    assert 'SR learning 0%, testing 100%; N_mv learning 1.00, testing 2.00' in printed
+
+
+def test_reward_and_motor_series_come_from_the_bag(tmp_path):
+    bag = tmp_path / 'run.mcap'
+    write_run_bag(bag)
+    analysis = analyze(bag)
+    times_s, rewards = analysis.rewards
+    assert list(times_s) == [float(k) for k in range(8)]      # one per step, at its sim time
+    assert list(rewards[3]) == [0.75 + 0.125 * group for group in range(12)]
+    assert list(analysis.motor_rates[1][:, 0]) == [10.0 + k for k in range(8)]
+    assert analysis.trial_ends_s == [3.0, 6.0]
+
+
+def test_a_larger_movement_threshold_counts_fewer_moves(tmp_path):
+    bag = tmp_path / 'run.mcap'
+    write_run_bag(bag)
+    trials = analyze(bag, movement_threshold_deg=10.0).summary['trials']
+    assert [t['steering_moves'] for t in trials] == [0, 2]
+
+
+def test_a_bag_cut_short_is_analysed_as_far_as_it_goes(tmp_path, capsys):
+    whole, cut = tmp_path / 'whole.mcap', tmp_path / 'cut.mcap'
+    write_run_bag(whole)
+    data = whole.read_bytes()
+    cut.write_bytes(data[:-200])                      # the summary and footer are gone
+    assert snn_nav(['analyze', str(cut), '--out', str(tmp_path / 'out')]) == 0
+    assert 'has no summary (the recording was cut short)' in capsys.readouterr().out
+    assert json.loads((tmp_path / 'out' / 'summary.json').read_text())['trials'] \
+        == EXPECTED_TRIALS
+
+
+def test_bags_that_cannot_be_analysed_say_why(tmp_path, capsys):
+    not_a_bag = tmp_path / 'notes.mcap'
+    not_a_bag.write_text('not a bag')
+    assert snn_nav(['analyze', str(not_a_bag), '--out', str(tmp_path / 'a')]) == 2
+    assert f'snn-nav analyze: bag {not_a_bag}: not an MCAP file' in capsys.readouterr().err
+    no_map = tmp_path / 'no_map.mcap'
+    with BagWriter(no_map) as bag:
+        bag.add_topic('/odom', 'nav_msgs/msg/Odometry')
+    assert snn_nav(['analyze', str(no_map), '--out', str(tmp_path / 'b')]) == 2
+    assert 'has no /scenario/map message' in capsys.readouterr().err
+
+
+def test_the_sample_bag_gives_the_result_its_run_wrote():
+    """bags/sample.result.json is the result.json of the launch that recorded the sample."""
+    summary = analyze(SAMPLE).summary
+    result = json.loads(SAMPLE.with_suffix('.result.json').read_text())
+    assert {key: summary[key] for key in RESULT_KEYS} == {key: result[key] for key in RESULT_KEYS}
+    assert len(summary['trials']) == 9 and SAMPLE.stat().st_size < 5 * 2**20
+
+
+def test_a_recorded_launch_analyses_to_the_result_it_printed(tmp_path, ros_domain):
+    out, bag = tmp_path / 'run', tmp_path / 'run.mcap'
+    launch = subprocess.run(
+        [sys.executable, str(ROOT / 'launch_scripts' / 'run_experiment.py'), '--method', 'S4',
+         '--scenario', '1', '--seed', '3', '--learn', '1', '--test', '1', '--out', str(out),
+         '--record', str(bag)], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert launch.returncode == 0, launch.stderr[-2000:]
+    result = json.loads((out / 'result.json').read_text())
+    printed = next(line for line in launch.stderr.splitlines()
+                   if '[conductor]: SR learning' in line)
+    assert printed.endswith(f'SR learning {result["sr_learning"]}, testing '
+                            f'{result["sr_testing"]}')
+    summary = analyze(bag).summary
+    assert {key: summary[key] for key in RESULT_KEYS} == {key: result[key] for key in RESULT_KEYS}

@@ -1,0 +1,62 @@
+"""The typed config: presets S1-S4 (Table II), overrides, YAML round trip, clear errors."""
+import pytest
+
+from snn_nav.config import ConfigError, SNNConfig, from_yaml, load_overrides, method_config, \
+    to_yaml
+
+
+@pytest.mark.parametrize('method, hidden, table, rule, k', [
+    ('S1', 'reference', 'reference', 'additive', 0.3),
+    ('S2', 'reference', 'reference', 'multiplicative', 1.3),
+    ('S3', 'proposed', 'proposed', 'additive', 0.3),
+    ('S4', 'proposed', 'proposed', 'multiplicative', 1.3),
+])
+def test_presets_are_table_two(method, hidden, table, rule, k):
+    cfg = method_config(method)
+    assert isinstance(cfg, SNNConfig) and cfg.method == method
+    assert (cfg.network.hidden, cfg.network.frequency_table) == (hidden, table)
+    assert (cfg.plasticity.rule, cfg.reward.k) == (rule, k)
+    expected_gamma = cfg.plasticity.gamma_additive if rule == 'additive' else \
+        cfg.plasticity.gamma_multiplicative
+    assert cfg.plasticity.gamma == expected_gamma
+
+
+def test_nested_and_dotted_overrides_and_yaml_round_trip(tmp_path):
+    cfg = method_config('S4', {'neuron': {'tau_m_ms': 10}, 'simulation.window_ms': 250})
+    assert cfg.neuron.tau_m_ms == 10.0 and isinstance(cfg.neuron.tau_m_ms, float)
+    assert cfg.simulation.steps_per_window == 250
+    assert from_yaml(to_yaml(cfg)) == cfg
+    path = tmp_path / 'over.yaml'
+    path.write_text('plasticity:\n  gamma_multiplicative: 3.0e-5\nreward.routing: global\n')
+    over = method_config('S4', load_overrides(path))
+    assert over.plasticity.gamma_multiplicative == 3e-5 and over.reward.routing == 'global'
+
+
+@pytest.mark.parametrize('overrides, message', [
+    ({'plasticity.gama': 1.0}, r"S4.plasticity: unknown key 'gama'"),
+    ({'plasticity.rule': 'hebbian'}, 'PlasticityConfig.rule: must be one of'),
+    ({'neuron': {'tau_m_ms': 'fast'}}, r'S4.neuron.tau_m_ms: expected float'),
+    ({'simulation.window_ms': 10.5}, 'whole number of dt_ms'),
+    ({'neuron.v_th_mv': -70.0}, 'v_th_mv'),
+    ({'neuron': 3}, 'S4.neuron: expected a mapping'),
+    ({'neuron.tau_m_ms.fast': 3}, 'S4.neuron.tau_m_ms: is a value, not a section'),
+])
+def test_bad_overrides_are_named(overrides, message):
+    with pytest.raises(ConfigError, match=message):
+        method_config('S4', overrides)
+
+
+def test_unknown_method_and_unreadable_file_are_named(tmp_path):
+    with pytest.raises(ConfigError, match='method'):
+        method_config('S5')
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('- a list\n')
+    with pytest.raises(ConfigError, match='bad.yaml'):
+        load_overrides(bad)
+    with pytest.raises(ConfigError, match='missing.yaml'):
+        load_overrides(tmp_path / 'missing.yaml')
+
+
+def test_q_learning_config_comes_from_the_same_entry_point():
+    cfg = method_config('Q', {'alpha': 0.2})
+    assert type(cfg).__name__ == 'QLearningConfig' and cfg.alpha == 0.2

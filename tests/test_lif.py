@@ -1,0 +1,69 @@
+"""The LIF update (eq. 1 with delta synapses) against its closed form."""
+import math
+
+import numpy as np
+import pytest
+
+from snn_nav.config import NeuronConfig
+from snn_nav.lif import LIFConstants, simulate_window
+
+NEURON = NeuronConfig()
+DT_MS = 1.0
+LIF = LIFConstants(NEURON, DT_MS)
+
+
+def train(n_steps, events):
+    events = sorted(events)
+    ptr = np.zeros(n_steps + 1, dtype=np.int64)
+    for step, _ in events:
+        ptr[step + 1] += 1
+    return np.cumsum(ptr), np.array([neuron for _, neuron in events], dtype=np.int64)
+
+
+def run(n_steps, input_events, w_ih, w_ho, v_hidden):
+    v_hidden = np.array(v_hidden, dtype=np.float64)
+    v_motor = np.full(w_ho.shape[1], NEURON.v_rest_mv)
+    refractory_hidden = np.zeros(v_hidden.size, dtype=np.int64)
+    refractory_motor = np.zeros(v_motor.size, dtype=np.int64)
+    spikes = simulate_window(*train(n_steps, input_events), w_ih, w_ho, v_hidden,
+                             refractory_hidden, v_motor, refractory_motor, *LIF.as_tuple())
+    return spikes, v_hidden, v_motor
+
+
+@pytest.mark.parametrize('n_steps', [1, 7, 20, 100])
+def test_membrane_decays_exponentially_to_rest_without_input(n_steps):
+    v0 = NEURON.v_rest_mv + 12.0
+    _, v, _ = run(n_steps, [], np.zeros((1, 1)), np.zeros((1, 1)), [v0])
+    expected = NEURON.v_rest_mv + 12.0 * math.exp(-n_steps * DT_MS / NEURON.tau_m_ms)
+    assert v[0] == pytest.approx(expected, rel=1e-13)
+
+
+def test_input_adds_its_weight_on_top_of_the_decay():
+    """A 3 mV spike at step 4 of 10: v = rest + 3 e^{-(10-5) dt/tau_m}."""
+    _, v, _ = run(10, [(4, 0)], np.array([[3.0]]), np.zeros((1, 1)), [NEURON.v_rest_mv])
+    assert v[0] == pytest.approx(NEURON.v_rest_mv + 3.0 * math.exp(-5 * DT_MS / NEURON.tau_m_ms))
+
+
+def test_threshold_reset_refractory_and_same_step_propagation():
+    """A supra-threshold input fires the hidden neuron and, through a strong synapse, the
+    motor neuron in the same step; input during the refractory steps is ignored; after
+    them v relaxes from v_reset towards v_rest."""
+    neuron = NeuronConfig(v_reset_mv=NEURON.v_rest_mv - 5.0, refractory_ms=2.0)
+    lif = LIFConstants(neuron, DT_MS)
+    big = neuron.v_th_mv - neuron.v_reset_mv + 1.0
+    refractory = lif.refractory_steps
+    events = [(3, 0), (4, 0), (3 + refractory + 1, 0)]
+    v, v_motor = np.array([neuron.v_rest_mv]), np.array([neuron.v_rest_mv] * 2)
+    hid_ptr, _, mot_ptr, mot_neurons = simulate_window(
+        *train(20, events), np.array([[big]]), np.array([[big, 0.0]]), v,
+        np.zeros(1, dtype=np.int64), v_motor, np.zeros(2, dtype=np.int64), *lif.as_tuple())
+    hidden_steps = np.repeat(np.arange(20), np.diff(hid_ptr))
+    motor_steps = np.repeat(np.arange(20), np.diff(mot_ptr))
+    last = 3 + refractory + 1
+    assert hidden_steps.tolist() == [3, last]            # step 4 falls in the refractory time
+    assert motor_steps.tolist() == [3, last]             # no synaptic delay
+    assert mot_neurons.tolist() == [0, 0]                # the weightless motor stays silent
+    free_steps = 20 - 1 - last - refractory
+    expected = neuron.v_rest_mv + (neuron.v_reset_mv - neuron.v_rest_mv) * math.exp(
+        -free_steps * DT_MS / neuron.tau_m_ms)
+    assert v[0] == pytest.approx(expected, rel=1e-13)

@@ -1,0 +1,145 @@
+"""Florian's eligibility and the two RM-STDP rules against closed forms (SPEC 4)."""
+import math
+
+import numpy as np
+import pytest
+
+from snn_nav.config import PlasticityConfig
+from snn_nav.plasticity import EXP_SERIES_RADIUS, TraceConstants, _exp_small, apply_reward, \
+    eligibility_window, remaining_integral
+
+DT_MS = 1.0
+CFG = PlasticityConfig()
+CONSTANTS = TraceConstants(CFG, DT_MS)
+
+
+def train(n_steps, events):
+    """CSR spike train from (step, neuron) events."""
+    events = sorted(events)
+    ptr = np.zeros(n_steps + 1, dtype=np.int64)
+    for step, _ in events:
+        ptr[step + 1] += 1
+    return np.cumsum(ptr), np.array([neuron for _, neuron in events], dtype=np.int64)
+
+
+def one_synapse_total(pre_step, post_step, n_steps=200):
+    """Integral of z over the window plus what is left after it (tau_z z(t1))."""
+    z = np.zeros((1, 1))
+    integral = eligibility_window(train(n_steps, [(pre_step, 0)]),
+                                  train(n_steps, [(post_step, 0)]),
+                                  np.zeros(1), np.zeros(1), z, CONSTANTS)
+    return integral[0, 0] + remaining_integral(z, CFG.tau_z_ms)[0, 0]
+
+
+@pytest.mark.parametrize('delta_steps', [0, 1, 5, 20, 60])
+def test_stdp_window_pre_before_post_potentiates(delta_steps):
+    """Fig. 2: dt = t_post - t_pre >= 0 gives tau_z A+ exp(-dt / tau+)."""
+    expected = CFG.tau_z_ms * CFG.a_plus_mv * math.exp(-delta_steps * DT_MS / CFG.tau_plus_ms)
+    assert one_synapse_total(50, 50 + delta_steps) == pytest.approx(expected, rel=1e-12)
+
+
+@pytest.mark.parametrize('delta_steps', [1, 5, 20, 60])
+def test_stdp_window_post_before_pre_depresses(delta_steps):
+    """Fig. 2: dt < 0 gives tau_z A- exp(dt / tau-), A- < 0."""
+    expected = CFG.tau_z_ms * CFG.a_minus_mv * math.exp(-delta_steps * DT_MS / CFG.tau_minus_ms)
+    assert one_synapse_total(50 + delta_steps, 50) == pytest.approx(expected, rel=1e-12)
+
+
+@pytest.mark.parametrize('rule', ['additive', 'multiplicative'])
+def test_weight_change_follows_the_window_shape_for_both_rules(rule):
+    """dw(dt): positive and decaying for dt > 0, negative for dt < 0, for r > 0 (Fig. 2/3)."""
+    gamma, reward, w0 = 1e-2, 1.0, 2.0
+    deltas = [-40, -10, -1, 0, 1, 10, 40]
+    changes = []
+    for delta in deltas:
+        total = one_synapse_total(100, 100 + delta)
+        m = np.array([[w0]])
+        apply_reward(m, np.array([[total]]), np.zeros((1, 1), dtype=np.int64),
+                     np.array([reward, 0.0]), np.array([[5.0]]), gamma, rule)
+        expected = w0 * (math.exp(gamma * reward * total) - 1) if rule == 'multiplicative' \
+            else gamma * reward * total
+        assert m[0, 0] - w0 == pytest.approx(expected, rel=1e-9)
+        changes.append(m[0, 0] - w0)
+    negative, positive = changes[:3], changes[3:]
+    assert all(c < 0 for c in negative) and all(c > 0 for c in positive)
+    assert negative[0] > negative[1] > negative[2]        # |dw| grows towards dt = 0
+    assert positive[0] > positive[1] > positive[2] > positive[3]
+
+
+def test_integral_of_z_for_one_jump_and_a_carried_z():
+    """A jump J at step s: integral tau_z J (1 - e^{-(T-1-s) dt/tau_z}); z0 adds tau_z z0 (1 - e^{-T dt/tau_z})."""
+    n_steps, pre_step, post_step = 100, 30, 40
+    z0 = 0.7
+    z = np.full((1, 1), z0)
+    integral = eligibility_window(train(n_steps, [(pre_step, 0)]),
+                                  train(n_steps, [(post_step, 0)]),
+                                  np.zeros(1), np.zeros(1), z, CONSTANTS)
+    jump = CFG.a_plus_mv * math.exp(-(post_step - pre_step) * DT_MS / CFG.tau_plus_ms)
+    tau = CFG.tau_z_ms
+    left = (n_steps - 1 - post_step) * DT_MS
+    expected = tau * jump * (1 - math.exp(-left / tau)) + \
+        tau * z0 * (1 - math.exp(-n_steps * DT_MS / tau))
+    assert integral[0, 0] == pytest.approx(expected, rel=1e-12)
+    expected_end = jump * math.exp(-left / tau) + z0 * math.exp(-n_steps * DT_MS / tau)
+    assert z[0, 0] == pytest.approx(expected_end, rel=1e-12)
+
+
+def dense_reference(pre, post, p_plus, p_minus, z, n_steps):
+    """Step by step: the whole z matrix decays and jumps each step; exact per-step integral."""
+    step_integral = CFG.tau_z_ms * (1 - math.exp(-DT_MS / CFG.tau_z_ms))
+    decay_z = math.exp(-DT_MS / CFG.tau_z_ms)
+    integral = np.zeros_like(z)
+    for s in range(n_steps):
+        integral += z * step_integral
+        p_plus *= CONSTANTS.decay_plus
+        p_minus *= CONSTANTS.decay_minus
+        pre_spiking = pre[s]
+        z *= decay_z
+        z[pre_spiking, :] += p_minus[None, :]      # pre events read P- before post spikes
+        p_plus[pre_spiking] += CFG.a_plus_mv
+        z[:, post[s]] += p_plus[:, None]          # post events read P+ after pre spikes
+        p_minus[post[s]] += CFG.a_minus_mv
+    return integral
+
+
+def test_event_driven_window_matches_a_dense_step_by_step_integration():
+    rng = np.random.default_rng(5)
+    n_pre, n_post, n_steps = 12, 9, 150
+    state = [np.zeros(n_pre), np.zeros(n_post), np.zeros((n_pre, n_post))]
+    reference = [a.copy() for a in state]
+    for _ in range(3):                     # chained windows: traces and z carry over
+        pre_raster = rng.random((n_steps, n_pre)) < 0.08
+        post_raster = rng.random((n_steps, n_post)) < 0.05
+        pre = [np.flatnonzero(row) for row in pre_raster]
+        post = [np.flatnonzero(row) for row in post_raster]
+        integral = eligibility_window(
+            train(n_steps, [(s, j) for s in range(n_steps) for j in pre[s]]),
+            train(n_steps, [(s, i) for s in range(n_steps) for i in post[s]]),
+            *state, CONSTANTS)
+        expected = dense_reference(pre, post, *reference, n_steps)
+        np.testing.assert_allclose(integral, expected, rtol=1e-10, atol=1e-12)
+        for got, want in zip(state, reference):
+            np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-12)
+    assert np.abs(integral).max() > 1.0        # the trains did pair up
+
+
+def test_small_exponent_series_is_exp_to_double_precision():
+    xs = np.linspace(-EXP_SERIES_RADIUS, EXP_SERIES_RADIUS, 2001)
+    values = np.array([_exp_small(x) for x in xs])
+    np.testing.assert_allclose(values, np.exp(xs), rtol=4e-16)
+
+
+@pytest.mark.parametrize('rule', ['additive', 'multiplicative'])
+def test_updates_clip_to_bounds_and_leave_unrewarded_synapses(rule):
+    m = np.array([[1.0, 4.9, 2.0, 3.0]])
+    bound = np.array([[5.0, 5.0, 2.5, 5.0]])
+    integral = np.array([[-1e6, 1e6, 1e6, 1e6]])
+    group = np.array([[0, 0, 0, 1]])               # group 1 has no reward
+    apply_reward(m, integral, group, np.array([1.0, 0.0, 0.0]), bound, 1e-2, rule)
+    assert m[0, 0] == 0.0 and m[0, 1] == 5.0 and m[0, 2] == 2.5 and m[0, 3] == 3.0
+
+
+def test_unknown_rule_is_named():
+    with pytest.raises(ValueError, match='rule'):
+        apply_reward(np.ones((1, 1)), np.ones((1, 1)), np.zeros((1, 1), dtype=np.int64),
+                     np.zeros(2), np.ones((1, 1)), 1.0, 'hebbian')

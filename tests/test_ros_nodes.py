@@ -1,0 +1,145 @@
+"""The nodes as real processes on DDS: graph, QoS, late joiners, watchdog, Ctrl-C."""
+import signal
+import subprocess
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Twist, Vector3Stamped
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import LaserScan, Range
+from std_msgs.msg import Float64MultiArray, String
+
+from sim_node.observation import Observation
+from snn_nav.nodes import messages as m
+from snn_nav.rewards import GROUP_NAMES
+
+from ros_probe import Probe
+
+EXPECTED_TYPES = {
+    m.ULTRASONIC: 'sensor_msgs/msg/LaserScan', m.TARGET_DISTANCE: 'sensor_msgs/msg/Range',
+    m.TARGET_ANGLE: 'geometry_msgs/msg/Vector3Stamped', m.ODOM: 'nav_msgs/msg/Odometry',
+    m.CLOCK: 'rosgraph_msgs/msg/Clock', m.TRIAL_OUTCOME: 'diagnostic_msgs/msg/DiagnosticArray',
+    m.SCENARIO_MAP: 'std_msgs/msg/String', m.REWARD: 'std_msgs/msg/Float64MultiArray',
+    m.CMD_VEL: 'geometry_msgs/msg/Twist', m.MOTOR_RATES: 'std_msgs/msg/Float32MultiArray',
+    m.SPIKE_COUNTS: 'std_msgs/msg/Float32MultiArray',
+}
+
+
+def node(python, module, *params):
+    argv = [python, '-m', module, '--ros-args']
+    for param in params:
+        argv += ['-p', param]
+    return argv
+
+
+def steps_of(probe):
+    return [m.trial_event_from_message(msg) for msg in probe.received[m.TRIAL_OUTCOME]]
+
+
+def stop_cleanly(processes):
+    """Ctrl-C each process; each must exit 0 without a traceback."""
+    for process in processes:
+        process.send_signal(signal.SIGINT)
+    for process in processes:
+        _, stderr = process.communicate(timeout=15)
+        assert process.returncode == 0, stderr
+        assert 'Traceback' not in stderr, stderr
+
+
+def test_late_joining_controller_runs_and_the_graph_is_as_documented(ros_domain, spawn, python):
+    pipes = dict(stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    with Probe(ros_domain) as probe:
+        probe.collect(LaserScan, m.ULTRASONIC, qos_profile_sensor_data)   # best effort
+        probe.collect(DiagnosticArray, m.TRIAL_OUTCOME, m.STREAM_QOS)
+        probe.collect(String, m.SCENARIO_MAP, m.LATCHED_QOS)
+        probe.collect(Float64MultiArray, m.REWARD, m.REWARD_READER_QOS)
+        sim = spawn(node(python, 'sim_node.node', 'step_limit:=5'), **pipes)
+        probe.spin_until(lambda: probe.received[m.ULTRASONIC], 60, 'the first scan')
+        # The sim has published trial 1's first step; join well after it.
+        probe.spin_for(1.0)
+        assert {e.step for e in steps_of(probe)} == {0}, 'the sim moved without a controller'
+        reward = spawn(node(python, 'snn_nav.nodes.reward'), **pipes)
+        controller = spawn(node(python, 'snn_nav.nodes.controller'), **pipes)
+        probe.spin_until(lambda: any(e.trial >= 2 for e in steps_of(probe)), 60,
+                         'a second trial (auto_reset after a 5-step limit)')
+        types = dict(probe.node.get_topic_names_and_types())
+        for topic, kind in EXPECTED_TYPES.items():
+            assert types.get(topic) == [kind], topic
+        assert 'target' in probe.received[m.SCENARIO_MAP][0].data
+        rewards = probe.received[m.REWARD]
+        assert [dim.label for dim in rewards[0].layout.dim] == list(GROUP_NAMES)
+        events = steps_of(probe)
+        first_trial = sorted({e.step for e in events if e.trial == 1})
+        assert first_trial[-1] <= 5 and first_trial == list(range(first_trial[-1] + 1))
+        assert any(e.outcome != 'running' for e in events if e.trial == 1)
+        stop_cleanly([controller, reward, sim])
+
+
+def test_realtime_watchdog_holds_the_robot_until_commands_come(ros_domain, spawn, python):
+    pipes = dict(stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    with Probe(ros_domain) as probe:
+        probe.collect(DiagnosticArray, m.TRIAL_OUTCOME, m.STREAM_QOS)
+        cmd = probe.node.create_publisher(Twist, m.CMD_VEL, m.STREAM_QOS)
+        sim = spawn(node(python, 'sim_node.node', 'mode:=realtime', 'control_period_s:=0.1',
+                         'watchdog_timeout_s:=0.3'), **pipes)
+        probe.spin_until(lambda: probe.received[m.TRIAL_OUTCOME], 60, 'the first step')
+        probe.spin_for(1.0)
+        assert max(e.step for e in steps_of(probe)) == 0, 'stepped without any command'
+        for _ in range(10):
+            cmd.publish(m.twist_from_theta(0.0, 0.15, 0.1))
+            probe.spin_for(0.1)
+        moved = max(e.step for e in steps_of(probe))
+        assert moved >= 3
+        probe.spin_for(1.0)                   # commands stopped: the watchdog holds
+        held = max(e.step for e in steps_of(probe) if e.trial == steps_of(probe)[-1].trial)
+        probe.spin_for(1.0)
+        assert max(e.step for e in steps_of(probe) if e.trial == steps_of(probe)[-1].trial) \
+            == held
+        stop_cleanly([sim])
+
+
+def test_bad_parameter_is_named_and_exits_non_zero(python):
+    result = subprocess.run(node(python, 'sim_node.node', 'mode:=sideways'),
+                            capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2
+    assert 'parameter mode must be one of' in result.stderr
+
+
+def test_controller_takes_any_lidar_scan_and_answers_each_stamp_once(ros_domain, spawn,
+                                                                     python):
+    pipes = dict(stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    with Probe(ros_domain) as probe:
+        probe.collect(Twist, m.CMD_VEL, m.STREAM_QOS)
+        publishers = {topic: probe.node.create_publisher(kind, topic, m.STREAM_QOS)
+                      for topic, kind in ((m.ULTRASONIC, LaserScan),
+                                          (m.TRIAL_OUTCOME, DiagnosticArray))}
+        publishers[m.TARGET_DISTANCE] = probe.node.create_publisher(Range, m.TARGET_DISTANCE,
+                                                                    m.STREAM_QOS)
+        publishers[m.TARGET_ANGLE] = probe.node.create_publisher(Vector3Stamped,
+                                                                 m.TARGET_ANGLE, m.STREAM_QOS)
+        rewards = probe.node.create_publisher(Float64MultiArray, m.REWARD,
+                                              m.REWARD_WRITER_QOS)
+        controller = spawn(node(python, 'snn_nav.nodes.controller'), **pipes)
+        probe.spin_until(lambda: probe.node.count_subscribers(m.TRIAL_OUTCOME) >= 1
+                         and probe.node.count_subscribers(m.REWARD) >= 1, 60,
+                         'the controller subscribing')
+        lidar = LaserScan()                      # 720 beams over 360 degrees, REP 117 values
+        lidar.header.stamp = m.time_msg(1_000_000_000)
+        lidar.angle_min, lidar.angle_increment = -3.14159, 3.14159 / 360
+        lidar.range_min, lidar.range_max = 0.1, 12.0
+        lidar.ranges = [float('inf')] * 300 + [float('nan')] * 20 + [-float('inf')] \
+            + [0.8] * 399
+        _, distance, angle = m.observation_messages(Observation([3.0] * 5, 2.0, 0.5),
+                                                    1_000_000_000)
+        event = m.trial_event_message(m.TrialEvent(1, 0, 'running'), 1_000_000_000)
+        rewards.publish(m.reward_message([0.0] * 12))
+        for _ in range(2):                       # the second is a republished copy
+            for topic, msg in ((m.ULTRASONIC, lidar), (m.TARGET_DISTANCE, distance),
+                               (m.TARGET_ANGLE, angle), (m.TRIAL_OUTCOME, event)):
+                publishers[topic].publish(msg)
+            probe.spin_for(0.5)
+        probe.spin_until(lambda: probe.received[m.CMD_VEL], 30, 'a command')
+        probe.spin_for(1.0)
+        assert len(probe.received[m.CMD_VEL]) == 1
+        assert probe.received[m.CMD_VEL][0].linear.x == pytest.approx(0.15)
+        stop_cleanly([controller])
