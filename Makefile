@@ -26,5 +26,21 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(ISOLATE) $(PY) -m pytest tests $(PYTEST_ARGS)
 
+# The engine benchmark against Brian2-cython. brian2 2.9.0 needs numpy < 2.3, so it
+# gets its own venv, used only by `snn-nav bench` (as a subprocess); all pinned here.
+BENCH_VENV := .venv-bench
+BENCH_STAMP := $(BENCH_VENV)/.installed
+BENCH_PINS := brian2==2.9.0 numpy==2.2.6 Cython==3.3.2 setuptools==79.0.1 sympy==1.14.0 \
+	mpmath==1.3.0 pyparsing==3.3.3 Jinja2==3.1.6 MarkupSafe==3.0.4 packaging==26.4
+
+$(BENCH_STAMP): Makefile
+	test -x $(BENCH_VENV)/bin/python || $(PYTHON) -m venv $(BENCH_VENV)
+	$(BENCH_VENV)/bin/python -m pip install --quiet $(BENCH_PINS)
+	touch $(BENCH_STAMP)
+
+bench: $(STAMP) $(BENCH_STAMP)
+	mkdir -p runs
+	$(VENV)/bin/snn-nav bench --json runs/bench.json
+
 clean:
-	rm -rf $(VENV) build install log *.egg-info
+	rm -rf $(VENV) $(BENCH_VENV) build install log *.egg-info

@@ -19,6 +19,9 @@
   <depend>rosgraph_msgs</depend>
   <depend>std_srvs</depend>
   <depend>builtin_interfaces</depend>
+  <depend>diagnostic_msgs</depend>
+  <depend>rcl_interfaces</depend>
+  <exec_depend>ament_index_python</exec_depend>
 
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

@@ -108,15 +108,17 @@ class SimNode(BaseNode):
 
     def _validate_parameters(self, params):
         for param in params:
-            if param.name == 'start_schedule' and param.value not in SCHEDULES:
-                return SetParametersResult(successful=False,
-                                           reason=f'start_schedule must be one of {SCHEDULES}')
+            if param.name == 'start_schedule':
+                try:
+                    self._check_schedule(param.value)
+                except ValueError as error:
+                    return SetParametersResult(successful=False, reason=str(error))
         return SetParametersResult(successful=True)
 
     def _parameters_set(self, params):
-        for param in params:
-            self.params[param.name] = param.value
-        if not self.params['paused'] and self.held_theta_deg is not None:
+        """On resume, apply the command held while paused."""
+        paused = {param.name: param.value for param in params}.get('paused', True)
+        if not paused and self.held_theta_deg is not None:
             theta_deg, self.held_theta_deg = self.held_theta_deg, None
             self.advance(theta_deg)
 
@@ -146,11 +148,12 @@ class SimNode(BaseNode):
                               stamp_ns)
         event = m.trial_event_message(m.TrialEvent(self.trial, self.world.steps,
                                                    outcome.value), stamp_ns)
-        self._current = ((m.ODOM, odom), (m.TRIAL_OUTCOME, event), (m.TARGET_DISTANCE, distance),
-                         (m.TARGET_ANGLE, angle), (m.ULTRASONIC, scan))
+        # What the controller and reward node wait for goes out first.
+        self._current = ((m.TRIAL_OUTCOME, event), (m.TARGET_DISTANCE, distance),
+                         (m.TARGET_ANGLE, angle), (m.ULTRASONIC, scan), (m.ODOM, odom))
         self.awaiting_command = outcome is Outcome.RUNNING
-        self.clock_pub.publish(Clock(clock=m.time_msg(stamp_ns)))
         self._publish_current()
+        self.clock_pub.publish(Clock(clock=m.time_msg(stamp_ns)))
 
     def _publish_current(self):
         for topic, msg in self._current:

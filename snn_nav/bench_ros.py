@@ -4,10 +4,12 @@ The same S4 session (scenario 1, seed 0) is played twice: in process
 (`experiment.Session.run`, construction excluded) and by the launcher's stack in a
 loopback-only namespace (the conductor's session_wall_s: from resuming trial 1 to the
 last outcome, so start-up, JIT warm-up in the nodes and discovery are excluded).
-The ratio ROS / in-process is the overhead of lockstep over DDS (target <= 1.5).
+The ratio ROS / in-process is the overhead of lockstep over DDS (target <= 1.5); the
+in-process time is the mean of one run before and one after the ROS run.
 Both runs must give the same result.json, or the figure means nothing.
 """
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -42,15 +44,20 @@ def ros_s(out_dir):
 
 
 def measure():
+    """In process before and after the ROS run (their mean), so drifting load on a
+    shared machine biases neither side."""
+    before_s, result = in_process_s()
     with tempfile.TemporaryDirectory() as out_dir:
         ros_wall_s, ros_result = ros_s(out_dir)
-    in_process_wall_s, result = in_process_s()
+    after_s, _ = in_process_s()
+    in_process_wall_s = (before_s + after_s) / 2.0
     steps = sum(trial['steps'] for trial in result['trials'])
     return {'method': METHOD, 'scenario': SCENARIO, 'seed': SEED, 'trials': N_LEARN + N_TEST,
             'steps': steps, 'in_process_s': in_process_wall_s, 'ros_s': ros_wall_s,
             'ros_over_in_process': ros_wall_s / in_process_wall_s,
             'ros_ms_per_step_overhead': 1e3 * (ros_wall_s - in_process_wall_s) / steps,
-            'same_result': ros_result == json.loads(json.dumps(result))}
+            'same_result': ros_result == json.loads(json.dumps(result)),
+            'load_average_1min': os.getloadavg()[0], 'cpus': os.cpu_count()}
 
 
 def cli_bench_ros(args):
@@ -62,6 +69,8 @@ def cli_bench_ros(args):
     print(f'  ROS / in-process = {figures["ros_over_in_process"]:.2f} (target <= 1.5); '
           f'{figures["ros_ms_per_step_overhead"]:.2f} ms per step over DDS; '
           f'same result.json: {figures["same_result"]}')
+    print(f'  (load average {figures["load_average_1min"]:.1f} on {figures["cpus"]} CPUs: '
+          'the ROS stack is 4 processes, so a busy machine inflates the ratio)')
     if args.json:
         Path(args.json).write_text(json.dumps(figures, indent=2))
     return 0 if figures['same_result'] else 1

@@ -8,6 +8,7 @@ node dies first, the rest is stopped and the launcher exits non-zero naming it.
 --isolated re-runs the whole stack in a fresh loopback-only network namespace.
 """
 import argparse
+import ctypes
 import os
 import signal
 import subprocess
@@ -30,6 +31,7 @@ PARAMS_FILES = {'sim': 'sim_node.yaml', 'reward': 'reward_node.yaml',
                 'qlearning': 'qlearning_node.yaml', 'conductor': 'conductor_node.yaml'}
 STOP_GRACE_S = 10.0
 POLL_S = 0.05
+PR_SET_PDEATHSIG = 1        # linux/prctl.h
 
 
 def config_dir():
@@ -100,10 +102,11 @@ def stack_commands(args):
 
 
 def stop(processes, names):
-    """SIGINT each process group, then SIGTERM, then SIGKILL; returns {name: exit code}."""
-    codes = {}
+    """SIGINT each running process group, then SIGTERM, then SIGKILL, each after a grace
+    period; returns {name: exit code} of those that were still running."""
+    stopped = [name for name in names if processes[name].poll() is None]
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
-        running = [name for name in names if processes[name].poll() is None]
+        running = [name for name in stopped if processes[name].poll() is None]
         for name in running:
             try:
                 os.killpg(processes[name].pid, sig)
@@ -114,41 +117,81 @@ def stop(processes, names):
             try:
                 processes[name].wait(max(0.0, deadline - time.monotonic()))
             except subprocess.TimeoutExpired:
-                if sig == signal.SIGKILL:
-                    processes[name].wait()
-    for name in names:
-        codes[name] = processes[name].wait()
-    return codes
+                pass
+    return {name: processes[name].wait() for name in stopped}
+
+
+class Stopped(Exception):
+    """SIGINT or SIGTERM reached the launcher."""
+
+
+def _raise_stopped(signum, frame):
+    raise Stopped(signal.Signals(signum).name)
+
+
+def _die_with_launcher():
+    """In the child: get SIGTERM if the launcher dies, even by SIGKILL (Linux)."""
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    except (OSError, AttributeError):
+        pass
+
+
+def wait_for_end(processes, finisher):
+    """Block until `finisher` exits 0 (-> 0) or any node exits otherwise (-> non-zero)."""
+    while True:
+        for name, process in processes.items():
+            code = process.poll()
+            if code is None:
+                continue
+            if name == finisher and code == 0:
+                return 0
+            print(f'run_experiment: node {name!r} exited with code {code}; stopping the stack',
+                  file=sys.stderr, flush=True)
+            return code if code > 0 else 1
+        time.sleep(POLL_S)
 
 
 def supervise(commands, finisher='conductor', last=('recorder',)):
-    """Run every command until `finisher` exits or another one dies; the exit code."""
+    """Run every command until `finisher` exits or another one dies; the exit code.
+
+    Whatever happens, every process started is stopped before this returns; a node that
+    does not stop cleanly on SIGINT is named.
+    """
     processes = {}
     order = [name for name in commands if name not in last] + [n for n in last if n in commands]
+    code = 1
+    # Explicit handlers: a launcher started in the background inherits SIGINT ignored.
+    previous = {sig: signal.signal(sig, _raise_stopped) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         for name, argv in commands.items():
-            processes[name] = subprocess.Popen(argv, start_new_session=True)
+            processes[name] = subprocess.Popen(argv, start_new_session=True,
+                                               preexec_fn=_die_with_launcher)
             print(f'run_experiment: started {name} (pid {processes[name].pid})', file=sys.stderr,
                   flush=True)
-        while True:
-            for name, process in processes.items():
-                code = process.poll()
-                if code is None:
-                    continue
-                if name == finisher and code == 0:
-                    stop(processes, order)
-                    return 0
-                print(f'run_experiment: node {name!r} exited with code {code}; stopping '
-                      f'the stack', file=sys.stderr)
-                stop(processes, order)
-                return code if code > 0 else 1
-            time.sleep(POLL_S)
-    except KeyboardInterrupt:
-        print('run_experiment: interrupted; stopping the stack', file=sys.stderr)
-        stop(processes, [name for name in order if name in processes])
-        return 130
+        code = wait_for_end(processes, finisher)
+    except Stopped as signame:
+        print(f'run_experiment: {signame}; stopping the stack', file=sys.stderr)
+        code = 130
     finally:
-        stop(processes, [name for name in order if name in processes])
+        for sig in previous:             # a second Ctrl-C must not cut the clean-up short
+            signal.signal(sig, signal.SIG_IGN)
+        stopped = stop(processes, [name for name in order if name in processes])
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        for name, stop_code in stopped.items():
+            if stop_code != 0:
+                print(f'run_experiment: node {name!r} did not stop cleanly (exit {stop_code})',
+                      file=sys.stderr)
+    return code
+
+
+def run_forwarding_signals(argv, env):
+    """Run argv (the launcher inside a namespace), passing SIGINT/SIGTERM on to it."""
+    process = subprocess.Popen(argv, env=env, preexec_fn=_die_with_launcher)
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda signum, frame: process.send_signal(signum))
+    return process.wait()
 
 
 def build_parser():
@@ -180,7 +223,7 @@ def main(argv=None):
     if args.isolated and os.environ.get(isolation.INSIDE_MARK) != '1':
         inner = [sys.executable, '-m', 'snn_nav.launch',
                  *[arg for arg in argv if arg != '--isolated']]
-        return subprocess.call(isolation.isolated_command(inner), env=isolation.isolated_env())
+        return run_forwarding_signals(isolation.isolated_command(inner), isolation.isolated_env())
     Path(args.out).mkdir(parents=True, exist_ok=True)
     (Path(args.out) / 'agent.npz').unlink(missing_ok=True)
     return supervise(stack_commands(args))

@@ -24,6 +24,12 @@ class LIFConstants:
         self.v_reset_mv = neuron_cfg.v_reset_mv
         self.refractory_steps = int(round(neuron_cfg.refractory_ms / dt_ms))
 
+    @staticmethod
+    def spike_buffers(n_hidden, n_motor, n_steps):
+        """simulate_window's spike buffers: room for every neuron firing every step."""
+        return (np.empty(n_hidden * n_steps, dtype=np.int64),
+                np.empty(n_motor * n_steps, dtype=np.int64))
+
     def as_tuple(self):
         return (self.decay, self.v_rest_mv, self.v_th_mv, self.v_reset_mv,
                 self.refractory_steps)
@@ -74,10 +80,11 @@ def _add_rows(weights, rows, n_rows, out):
 @njit(cache=True)
 def simulate_window(input_ptr, input_neurons, w_ih, w_ho, v_hidden, refractory_hidden,
                     v_motor, refractory_motor, decay, v_rest, v_th, v_reset,
-                    refractory_steps):
+                    refractory_steps, hidden_buffer, motor_buffer):
     """Run hidden and motor layers over one window driven by the input spike train.
 
-    Returns the hidden and motor spike trains as CSR by step (ptr, neurons).
+    Returns the hidden and motor spike trains as CSR by step (ptr, neurons). The buffers
+    (int64, n_neurons * n_steps each, reused across windows) hold spikes while running.
     """
     n_steps = input_ptr.size - 1
     n_hidden, n_motor = w_ih.shape[1], w_ho.shape[1]
@@ -87,8 +94,7 @@ def simulate_window(input_ptr, input_neurons, w_ih, w_ho, v_hidden, refractory_h
     spiked_motor = np.empty(n_motor, dtype=np.int64)
     hidden_ptr = np.zeros(n_steps + 1, dtype=np.int64)
     motor_ptr = np.zeros(n_steps + 1, dtype=np.int64)
-    hidden_neurons = np.empty(n_hidden * n_steps, dtype=np.int64)
-    motor_neurons = np.empty(n_motor * n_steps, dtype=np.int64)
+    hidden_neurons, motor_neurons = hidden_buffer, motor_buffer
     for s in range(n_steps):
         first = input_ptr[s]
         _add_rows(w_ih, input_neurons[first:], input_ptr[s + 1] - first, input_hidden)

@@ -57,13 +57,13 @@ def build_layout(network_cfg):
 
     kind_ih = {(+1, +1): 'inE_hidE', (+1, -1): 'inE_hidI', (-1, +1): 'inI_hidE',
                (-1, -1): 'inI_hidI'}
-    group_ih = np.empty((sign_input.size, sign_hidden.size), dtype=np.int64)
+    group_ih = np.empty((sign_input.size, sign_hidden.size), dtype=np.int8)
     for (s_pre, s_hid), kind in kind_ih.items():
         for motor_index, motor in enumerate(MOTORS):
             rows = sign_input == s_pre
             cols = (sign_hidden == s_hid) & (hidden_motor == motor_index)
             group_ih[np.ix_(rows, cols)] = group_index(motor, kind)
-    group_ho = np.full((sign_hidden.size, N_MOTORS), NO_GROUP, dtype=np.int64)
+    group_ho = np.full((sign_hidden.size, N_MOTORS), NO_GROUP, dtype=np.int8)
     for i, (s_hid, motor_index) in enumerate(zip(sign_hidden, hidden_motor)):
         kind = 'hidE_motor' if s_hid > 0 else 'hidI_motor'
         group_ho[i, motor_index] = group_index(MOTORS[motor_index], kind)

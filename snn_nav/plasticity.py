@@ -45,18 +45,35 @@ class TraceConstants:
         self.dt_ms = dt_ms
 
 
+class EligibilityWorkspace:
+    """Scratch arrays for one projection's windows, allocated once: fresh arrays of this
+    size cost page faults every window."""
+
+    def __init__(self, n_pre, n_post, n_steps):
+        self.plain = np.empty((n_post, n_pre))
+        self.decayed = np.empty((n_post, n_pre))
+        self.history = np.empty((n_steps, n_pre))
+        self.history_row = np.empty(n_steps, dtype=np.int64)
+        self.integral = np.empty((n_pre, n_post))
+
+    def fits(self, n_pre, n_post, n_steps):
+        return self.integral.shape == (n_pre, n_post) and self.history_row.size == n_steps
+
+
 @njit(cache=True)
 def _accumulate(pre_ptr, pre_neurons, post_ptr, post_neurons, p_plus, p_minus,
-                decay_plus, decay_minus, a_plus, a_minus, tau_z_ms, dt_ms, plain, decayed):
-    """Add the window's jumps of z (plain, and decayed to t1) into [post, pre] rows.
+                decay_plus, decay_minus, a_plus, a_minus, tau_z_ms, dt_ms, plain, decayed,
+                history, history_row):
+    """The window's jumps of z (plain, and decayed to t1) summed into [post, pre] rows.
 
     Advances p_plus and p_minus to t1. Returns (X, X_decayed): the pre-side terms that
     still multiply P-(t0) (see the module docstring).
     """
     n_steps, n_pre = pre_ptr.size - 1, p_plus.size
+    plain[:] = 0.0
+    decayed[:] = 0.0
+    history_row[:] = -1
     # Forward: P+ as postsynaptic events read it (after this step's presynaptic spikes).
-    history = np.empty((n_steps, n_pre))
-    history_row = np.full(n_steps, -1, dtype=np.int64)
     n_rows = 0
     for s in range(n_steps):
         for j in range(n_pre):
@@ -113,28 +130,34 @@ def _close_window(z, integral, plain, decayed, p_minus_start, x_plain, x_decayed
             z[j, i] = z1
 
 
-def eligibility_window(pre_train, post_train, p_plus, p_minus, z, constants):
+def eligibility_window(pre_train, post_train, p_plus, p_minus, z, constants, workspace=None):
     """Advance P+ (pre), P- (post) and z over one window; return the integral of z (mV ms).
 
     pre_train and post_train are CSR spike trains (ptr, neurons) over the same steps;
-    p_plus, p_minus and z (n_pre, n_post) are updated in place.
+    p_plus, p_minus and z (n_pre, n_post) are updated in place. With a workspace, the
+    integral returned is its array, valid until the next window it serves.
     """
     (pre_ptr, pre_neurons), (post_ptr, post_neurons) = pre_train, post_train
     if pre_ptr.size != post_ptr.size:
         raise ValueError(f'pre and post spike trains cover {pre_ptr.size - 1} and '
                          f'{post_ptr.size - 1} steps; they must cover the same window')
     n_pre, n_post = z.shape
-    plain, decayed = np.zeros((n_post, n_pre)), np.zeros((n_post, n_pre))
+    n_steps = pre_ptr.size - 1
+    if workspace is None:
+        workspace = EligibilityWorkspace(n_pre, n_post, n_steps)
+    elif not workspace.fits(n_pre, n_post, n_steps):
+        raise ValueError(f'workspace does not fit a window of {n_steps} steps of a '
+                         f'{n_pre} x {n_post} projection')
     p_minus_start = p_minus.copy()
     x_plain, x_decayed = _accumulate(
         pre_ptr, pre_neurons, post_ptr, post_neurons, p_plus, p_minus,
         constants.decay_plus, constants.decay_minus, constants.a_plus_mv,
-        constants.a_minus_mv, constants.tau_z_ms, constants.dt_ms, plain, decayed)
-    integral = np.empty_like(z)
-    window_ms = (pre_ptr.size - 1) * constants.dt_ms
-    _close_window(z, integral, plain, decayed, p_minus_start, x_plain, x_decayed,
-                  math.exp(-window_ms / constants.tau_z_ms), constants.tau_z_ms)
-    return integral
+        constants.a_minus_mv, constants.tau_z_ms, constants.dt_ms, workspace.plain,
+        workspace.decayed, workspace.history, workspace.history_row)
+    _close_window(z, workspace.integral, workspace.plain, workspace.decayed, p_minus_start,
+                  x_plain, x_decayed, math.exp(-n_steps * constants.dt_ms / constants.tau_z_ms),
+                  constants.tau_z_ms)
+    return workspace.integral
 
 
 def remaining_integral(z, tau_z_ms):
@@ -161,26 +184,31 @@ def _exp_small(x):
     return result
 
 
+UPDATE_CHUNK = 512               # synapses per pass: the scratch stays in L1
+
+
 @njit(cache=True)
 def _update(m, integral, group, per_group, bound, gamma, multiplicative):
-    """The rule over all synapses, in flat passes simple enough to vectorise."""
+    """The rule over all synapses, chunk by chunk, in passes simple enough to vectorise."""
     m, integral, group, bound = (m.reshape(-1), integral.reshape(-1), group.reshape(-1),
                                  bound.reshape(-1))
-    x = np.empty(m.size)
-    for k in range(m.size):
-        x[k] = gamma * per_group[group[k]] * integral[k]
-    if multiplicative:
-        factor = np.empty(m.size)
-        for k in range(m.size):
-            factor[k] = _exp_small(x[k])
-        for k in range(m.size):
-            if abs(x[k]) > EXP_SERIES_RADIUS:
-                factor[k] = math.exp(x[k])
-        for k in range(m.size):
-            m[k] = min(max(m[k] * factor[k], 0.0), bound[k])
-    else:
-        for k in range(m.size):
-            m[k] = min(max(m[k] + x[k], 0.0), bound[k])
+    x = np.empty(UPDATE_CHUNK)
+    factor = np.empty(UPDATE_CHUNK)
+    for first in range(0, m.size, UPDATE_CHUNK):
+        n = min(UPDATE_CHUNK, m.size - first)
+        for k in range(n):
+            x[k] = gamma * per_group[group[first + k]] * integral[first + k]
+        if multiplicative:
+            for k in range(n):
+                factor[k] = _exp_small(x[k])
+            for k in range(n):
+                if abs(x[k]) > EXP_SERIES_RADIUS:
+                    factor[k] = math.exp(x[k])
+            for k in range(n):
+                m[first + k] = min(max(m[first + k] * factor[k], 0.0), bound[first + k])
+        else:
+            for k in range(n):
+                m[first + k] = min(max(m[first + k] + x[k], 0.0), bound[first + k])
 
 
 def apply_reward(m, integral, group, per_group_reward, bound, gamma, rule):

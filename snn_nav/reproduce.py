@@ -22,7 +22,7 @@ PAPER = {
 METHOD_LABELS = {'Q': 'Q-learning', 'S1': 'S1: A-RM', 'S2': 'S2: M-RM',
                  'S3': 'S3: A-RM, E+I hidden', 'S4': 'S4: M-RM, E+I hidden'}
 # --quick: a smoke-sized grid (two seeds, a few trials) that still runs every code path.
-QUICK = {'seeds': 2, 'n_learn': 3, 'n_test': 2}
+QUICK = {'seeds': 2, 'n_learn': 2, 'n_test': 1}
 # Ablations: (label, method, overrides) variants of S3 (A rule) and S4 (M rule).
 ABLATIONS = {
     'routing': [(f'{method} routing={routing}', method, {'reward': {'routing': routing}})

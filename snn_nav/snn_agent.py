@@ -20,8 +20,8 @@ from snn_nav import config as config_module
 from snn_nav.encoding import group_frequencies_hz
 from snn_nav.lif import LIFConstants, simulate_window
 from snn_nav.network import build_layout, initial_magnitudes, signed_weights, weight_groups
-from snn_nav.plasticity import TraceConstants, apply_reward, eligibility_window, \
-    remaining_integral
+from snn_nav.plasticity import EligibilityWorkspace, TraceConstants, apply_reward, \
+    eligibility_window, remaining_integral
 from snn_nav.poisson import poisson_spikes
 from snn_nav.rewards import GROUP_NAMES
 
@@ -72,6 +72,11 @@ class SNNAgent:
             else magnitudes
         self._refresh_weights()
         self._spike_group_of = self._spike_group_map()
+        n_steps = cfg.simulation.steps_per_window
+        self._spike_buffers = LIFConstants.spike_buffers(self.layout.n_hidden, 2, n_steps)
+        self._workspaces = (EligibilityWorkspace(self.layout.n_input, self.layout.n_hidden,
+                                                 n_steps),
+                            EligibilityWorkspace(self.layout.n_hidden, 2, n_steps))
         self.begin_trial()
 
     # -- the agents' protocol ---------------------------------------------------------
@@ -119,16 +124,17 @@ class SNNAgent:
         state = self.state
         hid_ptr, hid_neurons, mot_ptr, mot_neurons = simulate_window(
             *input_train, self.w_ih, self.w_ho, state['v_hidden'], state['refractory_hidden'],
-            state['v_motor'], state['refractory_motor'], *self.lif.as_tuple())
+            state['v_motor'], state['refractory_motor'], *self.lif.as_tuple(),
+            *self._spike_buffers)
         window = WindowResult(input_train, (hid_ptr, hid_neurons), (mot_ptr, mot_neurons),
                               np.bincount(mot_neurons, minlength=2).astype(np.float64))
         if learning:
             integral_ih = eligibility_window(input_train, window.hidden_train,
                                              state['p_plus_input'], state['p_minus_hidden'],
-                                             state['z_ih'], self.traces)
+                                             state['z_ih'], self.traces, self._workspaces[0])
             integral_ho = eligibility_window(window.hidden_train, window.motor_train,
                                              state['p_plus_hidden'], state['p_minus_motor'],
-                                             state['z_ho'], self.traces)
+                                             state['z_ho'], self.traces, self._workspaces[1])
             self._apply(reward, integral_ih, integral_ho)
         return window
 

@@ -33,6 +33,11 @@ def spec_label(spec):
     return f"{spec.get('method')} scenario {spec.get('scenario')} seed {spec.get('seed')}"
 
 
+def task_key(spec, batch, index):
+    """A Dask key that names the run ('snn-nav-S4-scenario-1-seed-0-<batch>-<index>')."""
+    return f"snn-nav-{spec_label(spec).replace(' ', '-')}-{batch}-{index}"
+
+
 def check_specs(specs):
     """The specs as a list of dicts, or ValueError naming the first bad one."""
     from snn_nav.experiment import run_session
@@ -116,8 +121,7 @@ class DaskCluster:
     def map(self, specs, progress=True):
         from distributed import as_completed
         batch = uuid.uuid4().hex[:8]
-        futures = [self.client.submit(run_spec, spec, pure=False,
-                                      key=f'snn-nav-run-{batch}-{index}')
+        futures = [self.client.submit(run_spec, spec, pure=False, key=task_key(spec, batch, index))
                    for index, spec in enumerate(specs)]
         try:
             with _progress_bar(len(specs), progress) as bar:

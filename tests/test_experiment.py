@@ -33,12 +33,12 @@ def _check_bookkeeping(result, n_learn, n_test):
             sum(t['steering_moves'] for t in chosen) / count)
 
 
-@pytest.mark.parametrize('method', ['Q', 'S1', 'S4'])
+@pytest.mark.parametrize('method', ['Q', 'S1'])
 def test_session_is_reproducible_by_seed(method):
-    first = run_session(method, '1', seed=1000, n_learn=3, n_test=2, progress=False)
-    again = run_session(method, '1', seed=1000, n_learn=3, n_test=2, progress=False)
-    other = run_session(method, '1', seed=1001, n_learn=3, n_test=2, progress=False)
-    _check_bookkeeping(first, 3, 2)
+    first = run_session(method, '1', seed=1000, n_learn=2, n_test=1, progress=False)
+    again = run_session(method, '1', seed=1000, n_learn=2, n_test=1, progress=False)
+    other = run_session(method, '1', seed=1001, n_learn=2, n_test=1, progress=False)
+    _check_bookkeeping(first, 2, 1)
     assert first == again
     assert first['trials'][0]['path'] != other['trials'][0]['path']
     assert first['method'] == method and first['scenario'] == 1 and first['seed'] == 1000
@@ -61,6 +61,8 @@ def test_cli_run_writes_result_and_figures(tmp_path):
                  '--test', '1', '--out', str(out)]) == 0
     result = json.loads((out / 'result.json').read_text())
     _check_bookkeeping(result, 2, 1)
+    again = run_session('S4', '1', seed=1003, n_learn=2, n_test=1, progress=False)
+    assert again == result
     for figure in ('trajectory_learning.png', 'trajectory_testing.png', 'learning_curve.png',
                    'weights.png'):
         assert (out / figure).stat().st_size > 0

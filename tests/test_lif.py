@@ -26,7 +26,8 @@ def run(n_steps, input_events, w_ih, w_ho, v_hidden):
     refractory_hidden = np.zeros(v_hidden.size, dtype=np.int64)
     refractory_motor = np.zeros(v_motor.size, dtype=np.int64)
     spikes = simulate_window(*train(n_steps, input_events), w_ih, w_ho, v_hidden,
-                             refractory_hidden, v_motor, refractory_motor, *LIF.as_tuple())
+                             refractory_hidden, v_motor, refractory_motor, *LIF.as_tuple(),
+                             *LIF.spike_buffers(v_hidden.size, v_motor.size, n_steps))
     return spikes, v_hidden, v_motor
 
 
@@ -56,7 +57,8 @@ def test_threshold_reset_refractory_and_same_step_propagation():
     v, v_motor = np.array([neuron.v_rest_mv]), np.array([neuron.v_rest_mv] * 2)
     hid_ptr, _, mot_ptr, mot_neurons = simulate_window(
         *train(20, events), np.array([[big]]), np.array([[big, 0.0]]), v,
-        np.zeros(1, dtype=np.int64), v_motor, np.zeros(2, dtype=np.int64), *lif.as_tuple())
+        np.zeros(1, dtype=np.int64), v_motor, np.zeros(2, dtype=np.int64), *lif.as_tuple(),
+        *lif.spike_buffers(1, 2, 20))
     hidden_steps = np.repeat(np.arange(20), np.diff(hid_ptr))
     motor_steps = np.repeat(np.arange(20), np.diff(mot_ptr))
     last = 3 + refractory + 1

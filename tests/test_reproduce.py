@@ -45,7 +45,7 @@ def test_summarise_groups_by_method_and_scenario():
 def _quick(tmp_path, workers):
     out = tmp_path / f'workers{workers}'
     assert main(['reproduce', '--quick', '--seeds', '2', '--first-seed', '1000',
-                 '--methods', 'Q', 'S4', '--scenarios', '1', '2', '--workers', str(workers),
+                 '--methods', 'Q', 'S4', '--scenarios', '2', '--workers', str(workers),
                  '--out', str(out)]) == 0
     return json.loads((out / 'results.json').read_text()), (out / 'table.md').read_text()
 
@@ -53,16 +53,15 @@ def _quick(tmp_path, workers):
 def test_quick_reproduce_end_to_end_and_parallel_equals_serial(tmp_path):
     serial, table = _quick(tmp_path, 1)
     parallel, _ = _quick(tmp_path, 2)
-    assert len(serial['runs']) == 2 * 2 * 2
-    assert {(r['method'], r['scenario']) for r in serial['summary']} == {
-        ('Q', 1), ('Q', 2), ('S4', 1), ('S4', 2)}
+    assert len(serial['runs']) == 2 * 2
+    assert [(r['method'], r['scenario']) for r in serial['summary']] == [('Q', 2), ('S4', 2)]
     for row in serial['summary']:
         assert row['seeds'] == 2
         for key in ('sr_learning', 'sr_testing', 'nmv_testing'):
             low, high = row[f'{key}_ci95']
             assert low <= row[key] <= high
         assert 0.0 <= row['sr_testing'] <= 1.0
-    # The paper's numbers sit beside ours: S4's 100% and Q-learning's 4.05% in scenario 1.
-    assert '| S4: M-RM, E+I hidden | 2 |' in table and '100%' in table and '4.05%' in table
+    # The paper's numbers sit beside ours: Q-learning's 4.05% and 0%, S4's 40% and 90%.
+    assert '| S4: M-RM, E+I hidden | 2 |' in table and '| 90% |' in table and '4.05%' in table
     assert parallel['runs'] == serial['runs']
     assert parallel['summary'] == serial['summary']

@@ -45,7 +45,8 @@ def test_theta_of_up_to_15_digits_survives_twist_exactly(theta_deg, period_s):
     assert m.theta_from_angular_z(twist.angular.z, period_s) == theta_deg
 
 
-@given(st.floats(-180.0, 180.0, allow_subnormal=False), st.sampled_from([1.0, 0.1, 0.3]))
+@given(st.floats(-180.0, 180.0).filter(lambda t: t == 0.0 or abs(t) > 1e-300),
+       st.sampled_from([1.0, 0.1, 0.3]))
 def test_any_theta_survives_twist_within_an_ulp(theta_deg, period_s):
     back = m.theta_from_angular_z(m.angular_z_from_theta(theta_deg, period_s), period_s)
     assert abs(back - theta_deg) <= math.ulp(theta_deg)

@@ -1,7 +1,9 @@
 """The nodes as real processes on DDS: graph, QoS, late joiners, watchdog, Ctrl-C."""
+import math
 import signal
 import subprocess
 
+import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist, Vector3Stamped
@@ -10,6 +12,8 @@ from sensor_msgs.msg import LaserScan, Range
 from std_msgs.msg import Float64MultiArray, String
 
 from sim_node.observation import Observation
+from snn_nav.encoding import state_index
+from snn_nav.qlearning import ACTION_NAMES, QLearningAgent, QLearningConfig
 from snn_nav.nodes import messages as m
 from snn_nav.rewards import GROUP_NAMES
 
@@ -105,41 +109,75 @@ def test_bad_parameter_is_named_and_exits_non_zero(python):
     assert 'parameter mode must be one of' in result.stderr
 
 
-def test_controller_takes_any_lidar_scan_and_answers_each_stamp_once(ros_domain, spawn,
-                                                                     python):
+LIDAR_STAMP_NS = 1_000_000_000
+# What scan_sectors makes of lidar_scan(): right and right-diagonal see nothing (+inf,
+# NaN ignored), the front holds the -inf beam (0 m), the left side reads 0.8 m.
+LIDAR_SECTORS_M = [3.0, 3.0, 0.0, 0.8, 0.8]
+LIDAR_TARGET = (2.0, 0.5)          # distance m, bearing rad
+
+
+def lidar_scan():
+    """720 beams over 360 degrees (0.5 degree apart, from behind), REP 117 values."""
+    scan = LaserScan()
+    scan.header.stamp = m.time_msg(LIDAR_STAMP_NS)
+    scan.angle_min, scan.angle_increment = -math.pi, math.pi / 360
+    scan.range_min, scan.range_max = 0.1, 12.0
+    scan.ranges = [math.inf] * 300 + [math.nan] * 20 + [-math.inf] + [0.8] * 399
+    return scan
+
+
+def send_lidar_step(probe, copies=2):
+    """One running step with the lidar scan, published `copies` times (republished)."""
+    kinds = {m.ULTRASONIC: LaserScan, m.TARGET_DISTANCE: Range,
+             m.TARGET_ANGLE: Vector3Stamped, m.TRIAL_OUTCOME: DiagnosticArray}
+    publishers = {topic: probe.node.create_publisher(kind, topic, m.STREAM_QOS)
+                  for topic, kind in kinds.items()}
+    probe.spin_until(lambda: all(p.get_subscription_count() for p in publishers.values()), 60,
+                     'the controller subscribing')
+    _, distance, angle = m.observation_messages(Observation([3.0] * 5, *LIDAR_TARGET),
+                                                LIDAR_STAMP_NS)
+    event = m.trial_event_message(m.TrialEvent(1, 0, 'running'), LIDAR_STAMP_NS)
+    for _ in range(copies):
+        for topic, msg in ((m.ULTRASONIC, lidar_scan()), (m.TARGET_DISTANCE, distance),
+                           (m.TARGET_ANGLE, angle), (m.TRIAL_OUTCOME, event)):
+            publishers[topic].publish(msg)
+        probe.spin_for(0.5)
+    probe.spin_until(lambda: probe.received[m.CMD_VEL], 30, 'a command')
+    probe.spin_for(1.0)
+    return probe.received[m.CMD_VEL]
+
+
+def test_snn_controller_takes_a_lidar_scan_and_answers_each_stamp_once(ros_domain, spawn,
+                                                                       python):
     pipes = dict(stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     with Probe(ros_domain) as probe:
         probe.collect(Twist, m.CMD_VEL, m.STREAM_QOS)
-        publishers = {topic: probe.node.create_publisher(kind, topic, m.STREAM_QOS)
-                      for topic, kind in ((m.ULTRASONIC, LaserScan),
-                                          (m.TRIAL_OUTCOME, DiagnosticArray))}
-        publishers[m.TARGET_DISTANCE] = probe.node.create_publisher(Range, m.TARGET_DISTANCE,
-                                                                    m.STREAM_QOS)
-        publishers[m.TARGET_ANGLE] = probe.node.create_publisher(Vector3Stamped,
-                                                                 m.TARGET_ANGLE, m.STREAM_QOS)
         rewards = probe.node.create_publisher(Float64MultiArray, m.REWARD,
                                               m.REWARD_WRITER_QOS)
+        rewards.publish(m.reward_message([0.0] * 12))          # latched: waits for it
         controller = spawn(node(python, 'snn_nav.nodes.controller'), **pipes)
-        probe.spin_until(lambda: probe.node.count_subscribers(m.TRIAL_OUTCOME) >= 1
-                         and probe.node.count_subscribers(m.REWARD) >= 1, 60,
-                         'the controller subscribing')
-        lidar = LaserScan()                      # 720 beams over 360 degrees, REP 117 values
-        lidar.header.stamp = m.time_msg(1_000_000_000)
-        lidar.angle_min, lidar.angle_increment = -3.14159, 3.14159 / 360
-        lidar.range_min, lidar.range_max = 0.1, 12.0
-        lidar.ranges = [float('inf')] * 300 + [float('nan')] * 20 + [-float('inf')] \
-            + [0.8] * 399
-        _, distance, angle = m.observation_messages(Observation([3.0] * 5, 2.0, 0.5),
-                                                    1_000_000_000)
-        event = m.trial_event_message(m.TrialEvent(1, 0, 'running'), 1_000_000_000)
-        rewards.publish(m.reward_message([0.0] * 12))
-        for _ in range(2):                       # the second is a republished copy
-            for topic, msg in ((m.ULTRASONIC, lidar), (m.TARGET_DISTANCE, distance),
-                               (m.TARGET_ANGLE, angle), (m.TRIAL_OUTCOME, event)):
-                publishers[topic].publish(msg)
-            probe.spin_for(0.5)
-        probe.spin_until(lambda: probe.received[m.CMD_VEL], 30, 'a command')
-        probe.spin_for(1.0)
-        assert len(probe.received[m.CMD_VEL]) == 1
-        assert probe.received[m.CMD_VEL][0].linear.x == pytest.approx(0.15)
+        commands = send_lidar_step(probe)
+        assert len(commands) == 1                              # one answer per stamp
+        assert commands[0].linear.x == pytest.approx(0.15)
+        stop_cleanly([controller])
+
+
+def test_qlearning_node_acts_on_the_reduced_scan_from_its_checkpoint(ros_domain, spawn,
+                                                                    python, tmp_path):
+    # A table that turns right everywhere except in the state of the reduced lidar scan,
+    # where it turns left: a left turn proves both the checkpoint and the reduction.
+    agent = QLearningAgent(QLearningConfig(), np.random.default_rng(0))
+    agent.q[:, ACTION_NAMES.index('right')] = 1.0
+    state = state_index(Observation(LIDAR_SECTORS_M, *LIDAR_TARGET))
+    agent.q[state] = 0.0
+    agent.q[state, ACTION_NAMES.index('left')] = 1.0
+    agent.save(tmp_path / 'q.npz')
+    pipes = dict(stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    with Probe(ros_domain) as probe:
+        probe.collect(Twist, m.CMD_VEL, m.STREAM_QOS)
+        controller = spawn(node(python, 'snn_nav.nodes.qlearning', 'learning:=false',
+                                f'checkpoint:={tmp_path / "q.npz"}'), **pipes)
+        commands = send_lidar_step(probe)
+        assert len(commands) == 1
+        assert commands[0].angular.z == pytest.approx(math.radians(30.0))   # left: z > 0
         stop_cleanly([controller])

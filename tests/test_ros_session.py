@@ -12,6 +12,7 @@ import pytest
 from snn_nav.experiment import Session
 
 STEP_LIMIT = 25
+SHORT_STEP_LIMIT = 10       # S1-S3: the same plumbing as S4, other networks and rules
 SLOW_STEP_LIMIT = 6         # 0.6 s per reward: a few steps make the point
 
 
@@ -37,13 +38,14 @@ def assert_same_agents(path_a, path_b):
             assert np.array_equal(a[name], b[name]), name
 
 
-@pytest.mark.parametrize('method,extra', [('Q', ()), ('S4', ()),
-                                          ('S4', ('--reward-latency-s', '0.6'))],
-                         ids=['Q', 'S4', 'S4-slow-reward'])
+@pytest.mark.parametrize('method,extra', [('Q', ()), ('S1', ()), ('S2', ()), ('S3', ()),
+                                          ('S4', ()), ('S4', ('--reward-latency-s', '0.6'))],
+                         ids=['Q', 'S1', 'S2', 'S3', 'S4', 'S4-slow-reward'])
 def test_ros_session_follows_the_in_process_trajectory(ros_domain, spawn, tmp_path, method,
                                                        extra):
     learn, test = (3, 1) if method == 'Q' else (1, 0) if extra else (1, 1)
-    step_limit = SLOW_STEP_LIMIT if extra else STEP_LIMIT
+    step_limit = SLOW_STEP_LIMIT if extra else STEP_LIMIT if method in ('Q', 'S4') \
+        else SHORT_STEP_LIMIT
     out = tmp_path / 'ros'
     argv = launcher(method, out, *extra, learn=learn, test=test, step_limit=step_limit)
     process = spawn(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -74,6 +76,7 @@ def test_a_dead_node_stops_the_stack_and_is_named(ros_domain, spawn, tmp_path):
     process.wait(timeout=60)
     assert process.returncode != 0
     assert "node 'qlearning' exited with code -9; stopping the stack" in rest
+    assert 'did not stop cleanly' not in rest       # the sim and conductor took Ctrl-C
     time.sleep(0.2)
     for name, pid in pids.items():
         with pytest.raises(ProcessLookupError):

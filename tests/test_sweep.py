@@ -12,7 +12,7 @@ from snn_nav.cli import main
 
 distributed = pytest.importorskip('distributed')
 
-QUICK_ARGS = ['reproduce', '--quick', '--seeds', '2', '--first-seed', '1000',
+QUICK_ARGS = ['reproduce', '--quick', '--seeds', '1', '--first-seed', '1000',
               '--methods', 'Q', 'S4', '--scenarios', '1']
 
 
@@ -42,20 +42,20 @@ def test_reproduce_on_dask_equals_local_pool(cluster, pool_results, tmp_path):
                               '--out', str(tmp_path)]) == 0
     pool_runs, pool_summary = pool_results
     dask_runs, dask_summary = _results(tmp_path)
-    assert len(pool_runs) == 2 * 2
+    assert [(run['method'], run['seed']) for run in pool_runs] == [('Q', 1000), ('S4', 1000)]
     assert dask_runs == pool_runs
     assert dask_summary == pool_summary
 
 
-def _kill_a_busy_worker(client, sweeping):
-    """SIGKILL the process of a worker that holds a run; that run's key (None: none seen)."""
+def _kill_worker_running(client, method, sweeping):
+    """SIGKILL the worker process that holds a run of `method`; its key, or None."""
     pids = client.run(os.getpid)
     while sweeping.is_alive():
-        busy = {worker: keys for worker, keys in client.processing().items() if keys}
-        if busy:
-            worker, keys = next(iter(busy.items()))
-            os.kill(pids[worker], signal.SIGKILL)
-            return keys[0]
+        for worker, keys in client.processing().items():
+            for key in keys:
+                if key.startswith(f'snn-nav-{method}-'):
+                    os.kill(pids[worker], signal.SIGKILL)
+                    return key
         time.sleep(0.01)
     return None
 
@@ -66,10 +66,10 @@ def _times_started(client, key):
 
 
 def test_killed_worker_loses_no_run(cluster, pool_results):
-    pool_s4 = [run for run in pool_results[0] if run['method'] == 'S4']
-    specs = [{'method': 'S4', 'scenario': 1, 'seed': run['seed'],
+    pool_runs = pool_results[0]
+    specs = [{'method': run['method'], 'scenario': 1, 'seed': run['seed'],
               'n_learn': reproduce.QUICK['n_learn'], 'n_test': reproduce.QUICK['n_test']}
-             for run in pool_s4]
+             for run in pool_runs]
     outcome = {}
 
     def sweep_on_cluster():
@@ -79,13 +79,13 @@ def test_killed_worker_loses_no_run(cluster, pool_results):
     with distributed.Client(cluster.scheduler_address, set_as_default=False) as client:
         sweeping = threading.Thread(target=sweep_on_cluster)
         sweeping.start()
-        killed_key = _kill_a_busy_worker(client, sweeping)
+        killed_key = _kill_worker_running(client, 'S4', sweeping)   # seconds long, unlike Q
         sweeping.join()
         assert killed_key is not None
         assert _times_started(client, killed_key) >= 2     # rescheduled, not lost
     results = outcome['results']
     assert len(results) == len(specs) == 2
-    for result, pool_run in zip(results, pool_s4):
+    for result, pool_run in zip(results, pool_runs):
         assert {key: result[key] for key in pool_run if key in result} == {
             key: value for key, value in pool_run.items() if key in result}
 

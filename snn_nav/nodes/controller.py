@@ -50,21 +50,21 @@ COMMON_PARAMETERS = (
 class AgentNode(BaseNode):
     """An agent of the experiment protocol (SNN or Q-learning) on ROS topics."""
     METHOD = None               # fixed method, or None: the `method` parameter
+    ALLOWED_METHODS = config.METHODS
     SEQUENCED_PARTS = ()
 
     def __init__(self, name):
         super().__init__(name)
         p = self.params
         method = self.METHOD or p['method']
-        if method not in config.METHODS:
-            raise ValueError(f'parameter method must be one of {config.METHODS}, '
+        if method not in self.ALLOWED_METHODS:
+            raise ValueError(f'parameter method must be one of {self.ALLOWED_METHODS}, '
                              f'got {method!r}')
         if p['sensor_qos'] not in SENSOR_QOS:
             raise ValueError(f'parameter sensor_qos must be one of {tuple(SENSOR_QOS)}, '
                              f'got {p["sensor_qos"]!r}')
         self.method = method
         overrides = config.load_overrides(p['config']) if p['config'] else None
-        self.cfg = config.method_config(method, overrides)
         learner = build_learner(method, overrides, session_streams(p['seed']))
         self.agent, self.reward_of = learner.agent, learner.reward_of
         self.checkpoint = Path(p['checkpoint']) if p['checkpoint'] else None
@@ -72,7 +72,7 @@ class AgentNode(BaseNode):
             self.agent = type(self.agent).load(self.checkpoint)
             self.get_logger().info(f'loaded {self.checkpoint}')
         self.period_s = float(p['control_period_s'])
-        m.period_ns(self.period_s)
+        m.period_ns(self.period_s)                 # rejects a non-positive period
         self.speed_m_s = STEP_PX / PX_PER_M / self.period_s
         self.trial = None
         self.trial_learning = None
@@ -87,11 +87,6 @@ class AgentNode(BaseNode):
             self.create_subscription(kind, topic, self._stamped(part), qos)
         self.cmd_pub = self.create_publisher(Twist, m.CMD_VEL, m.STREAM_QOS)
         self.trials_pub = self.create_publisher(UInt32, '~/trials_ended', m.LATCHED_QOS)
-        self.add_post_set_parameters_callback(self._parameters_set)
-
-    def _parameters_set(self, params):
-        for param in params:
-            self.params[param.name] = param.value
 
     def _stamped(self, part):
         def receive(msg):
@@ -140,13 +135,11 @@ class SNNControllerNode(AgentNode):
     """The SNN (S1-S4) controller: sensors and /reward in, /cmd_vel out."""
     EXECUTABLE = 'snn_controller_node'
     PARAMETERS = (Param('method', 'S4', 'SNN preset: S1 | S2 | S3 | S4'),) + COMMON_PARAMETERS
+    ALLOWED_METHODS = config.SNN_METHODS       # Q-learning is qlearning_node
     SEQUENCED_PARTS = ('reward',)
 
     def __init__(self):
         super().__init__('snn_controller')
-        if self.method not in config.SNN_METHODS:
-            raise ValueError(f'parameter method must be an SNN preset {config.SNN_METHODS}, '
-                             f'got {self.method!r} (Q-learning is qlearning_node)')
         self.create_subscription(Float64MultiArray, m.REWARD, self._on_reward,
                                  m.REWARD_READER_QOS)
         self.rates_pub = self.create_publisher(Float32MultiArray, m.MOTOR_RATES, m.STREAM_QOS)

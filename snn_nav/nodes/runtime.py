@@ -46,6 +46,12 @@ class BaseNode(Node):
         self.params = declare(self, self.PARAMETERS)
         self.finished = False
         self.exit_code = 0
+        self.add_post_set_parameters_callback(self._sync_params)
+
+    def _sync_params(self, params):
+        """Keep self.params current when a changeable parameter is set."""
+        for param in params:
+            self.params[param.name] = param.value
 
 
 def _help_parser(prog, description, params):
