@@ -144,15 +144,18 @@ class SimNode(BaseNode):
         self.step_index += 1
         stamp_ns = self.step_index * self.period_ns
         scan, distance, angle = m.observation_messages(obs, stamp_ns)
-        odom = m.odom_message(self.world.pose, theta_deg, self.speed_m_s, self.period_s,
-                              stamp_ns)
         event = m.trial_event_message(m.TrialEvent(self.trial, self.world.steps,
                                                    outcome.value), stamp_ns)
-        # What the controller and reward node wait for goes out first.
-        self._current = ((m.TRIAL_OUTCOME, event), (m.TARGET_DISTANCE, distance),
-                         (m.TARGET_ANGLE, angle), (m.ULTRASONIC, scan), (m.ODOM, odom))
         self.awaiting_command = outcome is Outcome.RUNNING
+        # What the controller and reward node wait for goes out first; the rest is built
+        # while they work.
+        self._current = ((m.TRIAL_OUTCOME, event), (m.TARGET_DISTANCE, distance),
+                         (m.TARGET_ANGLE, angle), (m.ULTRASONIC, scan))
         self._publish_current()
+        odom = m.odom_message(self.world.pose, theta_deg, self.speed_m_s, self.period_s,
+                              stamp_ns)
+        self.pub[m.ODOM].publish(odom)
+        self._current += ((m.ODOM, odom),)
         self.clock_pub.publish(Clock(clock=m.time_msg(stamp_ns)))
 
     def _publish_current(self):

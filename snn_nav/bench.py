@@ -5,7 +5,8 @@ group at 50 Hz, from the same initial weights, with the reward alternating betwe
 routed values window by window (so every window's update does real work). The engine's
 first window (numba compilation or cache load) and Brian2's first run (cython
 compilation) are excluded. Both are single-threaded: one core each, one after the other,
-so a busy machine slows both alike and the ratio is the figure to read.
+so a busy machine slows both alike and the ratio is the figure to read; each figure is
+the best of REPEATS timed runs (as timeit does), the least disturbed by other jobs.
 """
 import json
 import math
@@ -24,6 +25,7 @@ from snn_nav.snn_agent import SNNAgent
 METHOD = 'S4'
 INPUT_RATE_HZ = 50.0
 SEED = 0
+REPEATS = 3
 REPO = Path(__file__).resolve().parents[1]
 BENCH_PYTHON = REPO / '.venv-bench' / 'bin' / 'python'     # `make bench` builds it
 BRIAN2_SCRIPT = Path(__file__).with_name('bench_brian2.py')
@@ -37,23 +39,27 @@ def bench_setup():
 
 
 def engine_realtime_factor(seconds):
-    """Simulated seconds per wall second of the engine (and what it simulated)."""
+    """Simulated seconds per wall second of the engine, best of REPEATS (and what it ran)."""
     agent, rewards = bench_setup()
     rates_hz = np.full(7, INPUT_RATE_HZ)
     agent.run_window(rates_hz, rewards[0], True)              # compile or load the cache
-    agent, rewards = bench_setup()
     window_s = agent.cfg.simulation.window_ms / 1000.0
     n_windows = max(1, math.ceil(seconds / window_s))
-    motor_spikes = hidden_spikes = 0
-    start_wall, start_cpu = time.perf_counter(), time.process_time()
-    for k in range(n_windows):
-        window = agent.run_window(rates_hz, rewards[k % 2], True)
-        motor_spikes += window.motor_train[1].size
-        hidden_spikes += window.hidden_train[1].size
-    wall_s, cpu_s = time.perf_counter() - start_wall, time.process_time() - start_cpu
+    runs = []
+    for _ in range(REPEATS):
+        agent, rewards = bench_setup()
+        motor_spikes = hidden_spikes = 0
+        start_wall, start_cpu = time.perf_counter(), time.process_time()
+        for k in range(n_windows):
+            window = agent.run_window(rates_hz, rewards[k % 2], True)
+            motor_spikes += window.motor_train[1].size
+            hidden_spikes += window.hidden_train[1].size
+        runs.append((time.perf_counter() - start_wall, time.process_time() - start_cpu))
+    wall_s, cpu_s = min(runs)
     simulated_s = n_windows * window_s
     return {'realtime_factor': simulated_s / wall_s, 'cpu_realtime_factor': simulated_s / cpu_s,
-            'simulated_s': simulated_s, 'ms_per_window': 1e3 * wall_s / n_windows,
+            'simulated_s': simulated_s, 'window_ms': agent.cfg.simulation.window_ms,
+            'ms_per_window': 1e3 * wall_s / n_windows, 'repeats': REPEATS,
             'hidden_rate_hz': hidden_spikes / simulated_s / agent.layout.n_hidden,
             'motor_rate_hz': motor_spikes / simulated_s / 2}
 
@@ -92,7 +98,8 @@ def brian2_realtime_factor(seconds):
         # Brian2 must not import the numpy 2.4 venv's packages; its cache goes in `folder`.
         env = {k: v for k, v in os.environ.items() if k != 'PYTHONPATH'}
         run = subprocess.run([str(BENCH_PYTHON), str(BRIAN2_SCRIPT), str(arrays),
-                              '--seconds', str(seconds)], capture_output=True, text=True,
+                              '--seconds', str(seconds), '--repeats', str(REPEATS)],
+                             capture_output=True, text=True,
                              env=env, cwd=folder)
     if run.returncode != 0:
         return None, f'Brian2 failed (exit {run.returncode}): {run.stderr[-2000:]}'
@@ -109,7 +116,7 @@ def cli_bench(args):
     engine = engine_realtime_factor(args.seconds)
     print(f'snn_nav engine, {METHOD}, plasticity on, inputs {INPUT_RATE_HZ:g} Hz, '
           f'{engine["simulated_s"]:g} s simulated: {engine["realtime_factor"]:.0f}x real time '
-          f'({engine["ms_per_window"]:.2f} ms per {1e3 * engine["simulated_s"] / max(1, round(engine["simulated_s"] / 0.5)):.0f} ms window; '
+          f'({engine["ms_per_window"]:.2f} ms per {engine["window_ms"]:g} ms window; '
           f'{engine["cpu_realtime_factor"]:.0f}x per CPU second; hidden '
           f'{engine["hidden_rate_hz"]:.0f} Hz, motor {engine["motor_rate_hz"]:.0f} Hz)')
     figures = {'realtime_factor': engine['realtime_factor'], 'brian2_realtime_factor': None,

@@ -4,8 +4,9 @@ The same model as snn_nav's engine, from the same arrays (signs, bounds, initial
 per-synapse rewards, written by bench.py to an .npz): LIF neurons frozen while
 refractory, delta synapses, Florian's traces per neuron, z per synapse decaying
 continuously (clock-driven), and weights updated at the end of each window by
-M-RM-STDP on magnitudes with the window's integral of z. The schedule reproduces the engine's order within a
-step (input, hidden, motor; pre events before post spikes; no synaptic delay).
+M-RM-STDP on magnitudes with the window's integral of z. The schedule reproduces the
+engine's order within a step (input, hidden, motor; pre events before post spikes; no
+synaptic delay).
 
 Run: `.venv-bench/bin/python snn_nav/bench_brian2.py ARRAYS.npz`; prints one JSON line.
 brian2 is imported in main() only, so this file imports in .venv (without brian2).
@@ -103,6 +104,8 @@ def main(argv=None):
     parser.add_argument('--seconds', type=float, default=20.0, help='simulated seconds to time')
     parser.add_argument('--warmup-seconds', type=float, default=1.0,
                         help='simulated first (compiles the code; not timed)')
+    parser.add_argument('--repeats', type=int, default=1,
+                        help='timed runs of --seconds each; the best counts')
     args = parser.parse_args(argv)
     import brian2 as b2
     b2.prefs.codegen.target = 'cython'
@@ -113,10 +116,14 @@ def main(argv=None):
     counter = b2.SpikeMonitor(motor)
     network.add(counter)
     network.run(args.warmup_seconds * b2.second)
-    start = time.perf_counter()
-    network.run(args.seconds * b2.second)
-    wall_s = time.perf_counter() - start
+    runs = []
+    for _ in range(args.repeats):
+        start = time.perf_counter()
+        network.run(args.seconds * b2.second)
+        runs.append(time.perf_counter() - start)
+    wall_s = min(runs)
     print(json.dumps({'realtime_factor': args.seconds / wall_s, 'wall_s': wall_s,
+                      'repeats': args.repeats,
                       'simulated_s': args.seconds, 'target': b2.prefs.codegen.target,
                       'brian2_version': b2.__version__,
                       'motor_spikes': int(counter.num_spikes)}))

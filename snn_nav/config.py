@@ -68,7 +68,7 @@ class NeuronConfig:
     v_rest_mv: float = -65.0     # a typical resting potential
     v_th_mv: float = -50.0       # 15 mV above rest: three strong (5 mV) inputs fire a neuron
     v_reset_mv: float = -65.0    # reset to rest, the simplest LIF
-    refractory_ms: float = 2.0   # caps rates at 500 Hz, far above the 0-100 Hz inputs
+    refractory_ms: float = 2.0   # caps rates at 333 Hz (dt 1 ms), far above the 0-100 Hz inputs
 
     def __post_init__(self):
         _positive(self, ('tau_m_ms',))
@@ -105,10 +105,13 @@ class PlasticityConfig:
     tau_plus_ms: float = 20.0          # Table I
     tau_minus_ms: float = 20.0         # Table I
     tau_z_ms: float = 25.0             # Florian's eligibility time constant (SPEC 4 Choice)
-    # SPEC 4's feasibility run: one |r| = 1 step moves the median weight by 0.1-0.2%.
-    gamma_multiplicative: float = 2e-5
-    # gamma_M times the mean initial |w| (2.5 mV): the same absolute change at a typical w.
-    gamma_additive: float = 5e-5
+    # SPEC 4's 2e-5 moves the median weight 0.13% per |r| = 1 step here too (its
+    # calibration), but drove one motor to its bound and the robot into endless circles.
+    # Tuned (S4, seeds 1000-1003, scenarios 1-3, docs/results.md): 2e-6..4e-6 learn best.
+    gamma_multiplicative: float = 3e-6
+    # Tuned like gamma_M (S3, seeds 1000-1002, scenarios 1 and 3): 1.25e-5..2.5e-5 learn
+    # best; 5e-5 (gamma_M x 2.5 mV at SPEC's gamma_M) sends the robot into circles.
+    gamma_additive: float = 2.5e-5
 
     def __post_init__(self):
         _one_of(self.rule, ('additive', 'multiplicative'), 'PlasticityConfig.rule')

@@ -166,22 +166,25 @@ def remaining_integral(z, tau_z_ms):
 
 
 EXP_SERIES_RADIUS = 0.125
-# 1/n!, highest degree first: to degree 10 the series' remainder is below 3e-18 relative
-# for |x| <= 1/8, under half an ulp.
-EXP_SERIES = tuple(1.0 / math.factorial(n) for n in range(10, -1, -1))
+# 1/n! for n = 0..10: to degree 10 the series' remainder is below 3e-18 relative for
+# |x| <= 1/8; evaluated as below the result is within 2 ulp of exp(x).
+C = tuple(1.0 / math.factorial(n) for n in range(11))
 
 
 @njit(cache=True)
 def _exp_small(x):
-    """exp(x) by its Taylor series (Horner), to double precision for |x| <= 1/8.
+    """exp(x) by its Taylor series to degree 10, within 2 ulp for |x| <= 1/8.
 
-    One window's exponents gamma r integral(z) are small; unlike libm's exp this
-    vectorises, which matters over ~44k synapses per window.
+    One window's exponents gamma r integral(z) are small. Estrin's scheme (pairs, then
+    powers x^2, x^4, x^8) keeps the dependency chain short, so unlike libm's exp this
+    vectorises and pipelines over the ~44k synapses of a window.
     """
-    result = 0.0
-    for coefficient in EXP_SERIES:
-        result = result * x + coefficient
-    return result
+    x2 = x * x
+    x4 = x2 * x2
+    low = (C[0] + C[1] * x) + (C[2] + C[3] * x) * x2
+    high = (C[4] + C[5] * x) + (C[6] + C[7] * x) * x2
+    top = (C[8] + C[9] * x) + C[10] * x2
+    return (low + high * x4) + top * (x4 * x4)
 
 
 UPDATE_CHUNK = 512               # synapses per pass: the scratch stays in L1

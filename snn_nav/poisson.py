@@ -7,6 +7,7 @@ step, the gaps between spikes are drawn: floor(E / lambda) + 1 with E standard
 exponential and lambda = -log(1 - p) is geometric with parameter p, exactly the gap of
 Bernoulli(p) steps, so a window costs about one draw per spike.
 """
+import functools
 import math
 
 import numpy as np
@@ -55,41 +56,49 @@ def _csr_by_step(times, offsets, owners, n_steps):
     return ptr, out
 
 
-def _draw_times(expected_counts, inv_lambda, start, n_steps, rng, margin):
-    """One block of gaps per neuron, sized to its expected spike count plus a margin."""
-    if margin is None:
-        sizes = np.full(expected_counts.size, n_steps, dtype=np.int64)
-    else:
-        sizes = np.ceil(expected_counts + margin * np.sqrt(expected_counts) + 4).astype(np.int64)
-    offsets = np.r_[0, np.cumsum(sizes)]
-    times = np.full(offsets[-1], -1, dtype=np.int64)
-    last = _spike_times_from_gaps(rng.standard_exponential(offsets[-1]), offsets, inv_lambda,
-                                  start, n_steps, times)
-    return times, sizes, last
+class _Plan:
+    """What a window of given rates needs before any draw (cached: rates repeat)."""
+
+    def __init__(self, p, n_steps):
+        self.active = np.flatnonzero(p > 0)
+        with np.errstate(divide='ignore'):
+            self.inv_lambda = -1.0 / np.log1p(-p[self.active])    # 0 at p = 1: every step
+        expected = n_steps * p[self.active]
+        self.sizes = np.maximum(np.ceil(expected + SIGMAS_OF_MARGIN * np.sqrt(expected) + 4),
+                                1).astype(np.int64)
+        self.offsets = np.r_[0, np.cumsum(self.sizes)]
 
 
-def poisson_spikes(rates_hz, n_steps, dt_ms, rng):
-    """CSR spike train (ptr, neurons) of independent Bernoulli(rate * dt) neurons."""
-    rates_hz = np.asarray(rates_hz, dtype=np.float64)
+@functools.lru_cache(maxsize=256)
+def _plan(rates_bytes, n_steps, dt_ms, margin):
+    rates_hz = np.frombuffer(rates_bytes, dtype=np.float64)
     p = rates_hz * dt_ms / 1000.0
     if np.any(~np.isfinite(p)) or np.any(p < 0) or np.any(p > 1):
         raise ValueError(f'rates_hz must be finite, >= 0 and at most 1/dt '
                          f'({1000.0 / dt_ms:g} Hz), got {rates_hz}')
-    active = np.flatnonzero(p > 0)
-    if active.size == 0:
+    return _Plan(p, n_steps)
+
+
+def poisson_spikes(rates_hz, n_steps, dt_ms, rng):
+    """CSR spike train (ptr, neurons) of independent Bernoulli(rate * dt) neurons."""
+    rates_hz = np.ascontiguousarray(rates_hz, dtype=np.float64)
+    plan = _plan(rates_hz.tobytes(), int(n_steps), float(dt_ms), SIGMAS_OF_MARGIN)
+    if plan.active.size == 0:
         return np.zeros(n_steps + 1, dtype=np.int64), np.empty(0, dtype=np.int64)
-    with np.errstate(divide='ignore'):
-        inv_lambda = -1.0 / np.log1p(-p[active])        # 0 at p = 1: every step fires
-    start = np.full(active.size, -1, dtype=np.int64)
-    times, sizes, last = _draw_times(n_steps * p[active], inv_lambda, start, n_steps, rng,
-                                     SIGMAS_OF_MARGIN)
+    start = np.full(plan.active.size, -1, dtype=np.int64)
+    times = np.full(plan.offsets[-1], -1, dtype=np.int64)
+    last = _spike_times_from_gaps(rng.standard_exponential(plan.offsets[-1]), plan.offsets,
+                                  plan.inv_lambda, start, n_steps, times)
     pending = np.flatnonzero(last < n_steps)
-    if pending.size:          # a few neurons outran their block: one more, that cannot run out
-        more, more_sizes, _ = _draw_times(np.zeros(pending.size),
-                                          inv_lambda[pending], last[pending], n_steps, rng,
-                                          None)
-        times, sizes = _interleave(times, sizes, more, more_sizes, pending)
-    return _csr_by_step(times, np.r_[0, np.cumsum(sizes)], active, n_steps)
+    if pending.size == 0:
+        return _csr_by_step(times, plan.offsets, plan.active, n_steps)
+    # A few neurons outran their block: one more each, that cannot run out.
+    more_sizes = np.full(pending.size, n_steps, dtype=np.int64)
+    more = np.full(pending.size * n_steps, -1, dtype=np.int64)
+    _spike_times_from_gaps(rng.standard_exponential(more.size), np.r_[0, np.cumsum(more_sizes)],
+                           plan.inv_lambda[pending], last[pending], n_steps, more)
+    times, sizes = _interleave(times, plan.sizes, more, more_sizes, pending)
+    return _csr_by_step(times, np.r_[0, np.cumsum(sizes)], plan.active, n_steps)
 
 
 def _interleave(times, sizes, more, more_sizes, pending):

@@ -55,7 +55,7 @@ def test_initial_weights_obey_dale_and_bounds(method):
 
 @pytest.mark.parametrize('method', ['S1', 'S4'])
 def test_every_synapse_gets_its_motors_reward_with_the_sign_of_its_path(method):
-    """SPEC 6 per synapse: r * s_pre * s_hidden (input-to-hidden), r * s_hidden (hidden-to-motor)."""
+    """SPEC 6 per synapse: r s_pre s_hidden (input-to-hidden), r s_hidden (hidden-to-motor)."""
     layout = build_layout(method_config(method).network)
     r = np.array([0.8, -1.7])
     per_group = np.append(route(*r, 'fine'), 0.0)
@@ -65,7 +65,6 @@ def test_every_synapse_gets_its_motors_reward_with_the_sign_of_its_path(method):
     own_motor = np.eye(2, dtype=bool)[layout.hidden_motor]
     expected_ho = np.where(own_motor, (layout.sign_hidden * r_of_hidden)[:, None], 0.0)
     np.testing.assert_array_equal(per_group[layout.group_ho], expected_ho)
-    used = set(np.unique(layout.group_ih)) | set(np.unique(layout.group_ho)) - {NO_GROUP}
-    names = {GROUP_NAMES[g] for g in used if g != NO_GROUP}
-    has_hidden_i = method == 'S4'
-    assert any('hidI' in name for name in names) == has_hidden_i
+    used = (set(np.unique(layout.group_ih)) | set(np.unique(layout.group_ho))) - {NO_GROUP}
+    names = {GROUP_NAMES[g] for g in used}
+    assert any('hidI' in name for name in names) == (method == 'S4')   # reference: no hid_I

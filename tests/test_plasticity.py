@@ -67,7 +67,8 @@ def test_weight_change_follows_the_window_shape_for_both_rules(rule):
 
 
 def test_integral_of_z_for_one_jump_and_a_carried_z():
-    """A jump J at step s: integral tau_z J (1 - e^{-(T-1-s) dt/tau_z}); z0 adds tau_z z0 (1 - e^{-T dt/tau_z})."""
+    """A jump J at step s: integral tau_z J (1 - e^{-(T-1-s) dt/tau_z});
+    a carried z0 adds tau_z z0 (1 - e^{-T dt/tau_z})."""
     n_steps, pre_step, post_step = 100, 30, 40
     z0 = 0.7
     z = np.full((1, 1), z0)
@@ -123,10 +124,10 @@ def test_event_driven_window_matches_a_dense_step_by_step_integration():
     assert np.abs(integral).max() > 1.0        # the trains did pair up
 
 
-def test_small_exponent_series_is_exp_to_double_precision():
+def test_small_exponent_series_is_exp_within_two_ulp():
     xs = np.linspace(-EXP_SERIES_RADIUS, EXP_SERIES_RADIUS, 2001)
     values = np.array([_exp_small(x) for x in xs])
-    np.testing.assert_allclose(values, np.exp(xs), rtol=4e-16)
+    np.testing.assert_allclose(values, np.exp(xs), rtol=2 * np.finfo(float).eps)
 
 
 @pytest.mark.parametrize('rule', ['additive', 'multiplicative'])

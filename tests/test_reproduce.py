@@ -25,7 +25,8 @@ def test_mean_ci95_by_hand():
     half = math.tan(math.pi * 0.475) / 2
     assert mean == 0.5
     assert (low, high) == pytest.approx((0.5 - half, 0.5 + half))
-    assert stats.mean_ci95([0.9, 0.9, 0.9]) == pytest.approx((0.9, (0.9, 0.9)))
+    mean, interval = stats.mean_ci95([0.9, 0.9, 0.9])
+    assert mean == pytest.approx(0.9) and interval == pytest.approx((0.9, 0.9))
     with pytest.raises(ValueError, match='at least one'):
         stats.mean_ci95([])
 

@@ -85,9 +85,9 @@ def test_killed_worker_loses_no_run(cluster, pool_results):
         assert _times_started(client, killed_key) >= 2     # rescheduled, not lost
     results = outcome['results']
     assert len(results) == len(specs) == 2
-    for result, pool_run in zip(results, pool_runs):
-        assert {key: result[key] for key in pool_run if key in result} == {
-            key: value for key, value in pool_run.items() if key in result}
+    for result, pool_run in zip(results, pool_runs):   # reproduce's runs: + variant, - trials
+        expected = {key: value for key, value in pool_run.items() if key != 'variant'}
+        assert {key: result[key] for key in expected} == expected
 
 
 def test_unreachable_scheduler_is_a_clear_error(tmp_path, capsys):

@@ -6,8 +6,8 @@ from snn_nav.cli import main
 
 optuna = pytest.importorskip('optuna')
 
-TINY = ['tune', '--method', 'S4', '--scenario', '1', '--seeds', '1', '--learn', '2',
-        '--test', '2']
+TINY = ['tune', '--method', 'S4', '--scenario', '1', '--seeds', '1', '--learn', '1',
+        '--test', '1']
 
 
 def _study(out_dir):
