@@ -2,17 +2,14 @@
 
 The bag holds everything needed: the scenario (latched /scenario/map), every step's
 pose (/odom) and trial event (/trial/outcome: trial, step, outcome), the conductor's
-latched /trial/state (phase and trial index), the rewards and the motor rates. Trials
-are rebuilt as the conductor builds them over ROS: steps matched by stamp (the copies
-the sim republishes for late joiners dropped), the path from the poses, a steering
-movement for every step whose steering angle exceeds the learner's threshold. So
-`summary.json` equals the run's own result.json in `sr_learning`, `sr_testing`,
-`nmv_learning`, `nmv_testing` and `trials`.
+latched /trial/state (phase, trial index and the steering-movement threshold), the
+rewards and the motor rates. Trials are rebuilt by the conductor's own code
+(`trial_rebuild`) from the steps matched by stamp (the copies the sim republishes for
+late joiners dropped). So `summary.json` equals the run's own result.json in
+`sr_learning`, `sr_testing`, `nmv_learning`, `nmv_testing` and `trials`.
 
-Reading and decoding need no ROS graph and start no node: the bag's own schemas decode
-it (`bag_reader`). The wire format (topic names, message -> value conversions) is the
-one written in `snn_nav.nodes.messages`, imported here (with rclpy's QoS types) rather
-than written twice.
+Reading and decoding need no ROS graph, start no node and import no rclpy: the bag's
+own schemas decode it (`bag_reader`) and the wire format is the nodes' (`wire`).
 """
 import json
 import sys
@@ -26,11 +23,12 @@ import numpy as np
 from sim_node.scenario import ScenarioError, load_scenario, shipped_scenarios
 from snn_nav.bag_reader import BagReadError, read_bag
 from snn_nav.config import SteeringConfig
-from snn_nav.experiment import phase_metrics, trial_record
+from snn_nav import wire as m
+from snn_nav.experiment import phase_metrics
 from snn_nav.lockstep import StepAssembler
-from snn_nav.nodes import messages as m
 from snn_nav.plots import plt, trajectory_figure
 from snn_nav.rewards import GROUP_NAMES, MOTORS
+from snn_nav.trial_rebuild import TrialRebuilder
 
 NS_PER_S = 1e9
 
@@ -77,28 +75,34 @@ def trial_states(bag):
             (m.trial_state_from_message(bag.decode(msg)) for msg in bag.of(m.TRIAL_STATE))}
 
 
+def movement_threshold(states, override_deg=None):
+    """(threshold_deg, where it came from): the override, else the one the conductor
+    put in /trial/state, else (a bag recorded before it did) the presets' 1 deg."""
+    if override_deg is not None:
+        return override_deg, 'option'
+    recorded = {state['movement_threshold_deg'] for state in states.values()
+                if 'movement_threshold_deg' in state}
+    if len(recorded) > 1:
+        raise AnalysisError(f'{m.TRIAL_STATE} gives several movement thresholds '
+                            f'{sorted(recorded)}: is this one run?')
+    if recorded:
+        return recorded.pop(), m.TRIAL_STATE
+    return SteeringConfig.movement_threshold_deg, 'default'
+
+
 def recorded_trials(steps, states, movement_threshold_deg):
     """The trial records of result.json, rebuilt from the steps and the trial states.
 
-    A trial counts from its step 0 to the step whose outcome ends it; a trial whose
-    start the bag missed, or that had not ended when the recording stopped, is left out.
+    A trial whose start the bag missed, or that had not ended when the recording
+    stopped, is left out.
     """
-    period_s = control_period_s(steps)
-    trials, current = [], {}
+    rebuilder = TrialRebuilder(control_period_s(steps), movement_threshold_deg)
+    trials = []
     for _, odom, event in steps:
-        if event.step == 0:
-            current[event.trial] = {'path': [], 'steering_moves': 0}
-        elif event.trial not in current:
-            continue
-        else:
-            theta_deg = m.theta_from_angular_z(odom.twist.twist.angular.z, period_s)
-            current[event.trial]['steering_moves'] += abs(theta_deg) > movement_threshold_deg
-        current[event.trial]['path'].append(m.position_px(odom))
-        if event.outcome != 'running':
-            record = current.pop(event.trial)
-            phase = states.get(event.trial, {}).get('phase', 'unknown')
-            trials.append({'phase': phase, **trial_record(
-                event.outcome, event.step, record['steering_moves'], record['path'])})
+        record = rebuilder.add(odom, event)
+        if record is not None:
+            trials.append({'phase': states.get(event.trial, {}).get('phase', 'unknown'),
+                           **record})
     return trials
 
 
@@ -161,22 +165,26 @@ class Analysis(NamedTuple):
 
 
 def analyze(bag_path, movement_threshold_deg=None):
-    """The Analysis of one bag; BagReadError or AnalysisError say what is wrong with it."""
+    """The Analysis of one bag; BagReadError or AnalysisError say what is wrong with it.
+
+    movement_threshold_deg: None counts steering movements with the bag's own threshold
+    (/trial/state), or 1 deg (the presets') in a bag that lacks it; a number overrides.
+    """
     bag = read_bag(bag_path)
     maps = bag.of(m.SCENARIO_MAP)
     if not maps:
         raise AnalysisError(f'bag {bag.path} has no {m.SCENARIO_MAP} message (the sim '
                             'latches it: was the recorder subscribed to every topic?)')
     scenario = scenario_from_map(bag.decode(maps[-1]).data)
-    if movement_threshold_deg is None:
-        movement_threshold_deg = SteeringConfig.movement_threshold_deg
     steps, states = recorded_steps(bag), trial_states(bag)
-    trials = recorded_trials(steps, states, movement_threshold_deg)
+    threshold_deg, threshold_source = movement_threshold(states, movement_threshold_deg)
+    trials = recorded_trials(steps, states, threshold_deg)
     sr_learning, nmv_learning = phase_metrics(trials, 'learning')
     sr_testing, nmv_testing = phase_metrics(trials, 'testing')
     summary = {'bag': str(bag.path), 'complete': bag.complete,
                'scenario': scenario.number if scenario.number is not None else scenario.name,
-               'movement_threshold_deg': movement_threshold_deg,
+               'movement_threshold_deg': threshold_deg,
+               'movement_threshold_source': threshold_source,
                'trials_planned': max((state['trials'] for state in states.values()),
                                      default=None),
                'sr_learning': sr_learning, 'sr_testing': sr_testing,
@@ -227,6 +235,10 @@ def cli_analyze(args):
     if not summary['complete']:
         print(f'note: {args.bag} has no summary (the recording was cut short); '
               'analysed every message it keeps')
+    if summary['movement_threshold_source'] == 'default':
+        print(f'note: {args.bag} does not record its movement threshold (its /trial/state '
+              f'predates it): N_mv counts |theta| > {summary["movement_threshold_deg"]} deg '
+              '(--movement-threshold-deg to change)')
     if summary['trials_planned'] not in (None, len(summary['trials'])):
         print(f'note: the bag holds {len(summary["trials"])} of the run\'s '
               f'{summary["trials_planned"]} trials')

@@ -29,17 +29,27 @@ class Learner(NamedTuple):
     movement_threshold_deg: float
 
 
+def movement_threshold_deg(cfg):
+    """|theta| above which a step is a steering movement (N_mv), for a method config.
+
+    Every Q-learning turn action counts (SPEC 8), as does any SNN step above 1 deg;
+    an SNN config may set its own (`steering.movement_threshold_deg`).
+    """
+    if isinstance(cfg, qlearning.QLearningConfig):
+        return config.SteeringConfig.movement_threshold_deg
+    return cfg.steering.movement_threshold_deg
+
+
 def build_learner(method, overrides, streams):
     """The learner of a method ('Q', 'S1'..'S4') with its config overrides applied."""
     cfg = config.method_config(method, overrides)
     if method == 'Q':
-        # Every turn action counts as a movement (SPEC 8), as does any SNN step above 1 deg.
         return Learner(qlearning.QLearningAgent(cfg, streams.policy),
                        lambda obs, outcome: qlearning.q_reward(obs, outcome, cfg),
-                       config.SteeringConfig.movement_threshold_deg)
+                       movement_threshold_deg(cfg))
     return Learner(SNNAgent(cfg, streams.network),
                    lambda obs, outcome: rewards.group_rewards(obs, outcome, cfg),
-                   cfg.steering.movement_threshold_deg)
+                   movement_threshold_deg(cfg))
 
 
 def run_trial(world, learner, schedule, learning):

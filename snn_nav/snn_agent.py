@@ -114,7 +114,8 @@ class SNNAgent:
     def run_window(self, group_rates_hz, reward, learning):
         """Simulate one window with the seven groups firing at `group_rates_hz`.
 
-        While learning, advance the eligibility and update the weights with `reward`.
+        While learning, advance the eligibility and update the weights with `reward`;
+        otherwise the eligibility is not tracked (testing trials never learn).
         """
         reward = self._check_reward(reward) if learning else None
         group_rates_hz = np.asarray(group_rates_hz, dtype=np.float64)
@@ -149,6 +150,9 @@ class SNNAgent:
         return weight_groups(self.layout, self.m_ih, self.m_ho)
 
     def _apply(self, reward, integral_ih, integral_ho):
+        """The rule on both projections; a zero reward changes nothing, so it is skipped."""
+        if not np.any(reward):
+            return
         per_group = np.append(reward, 0.0)        # index -1 (no synapse) -> no reward
         plasticity = self.cfg.plasticity
         for m, integral, group, bound in (

@@ -5,7 +5,8 @@ Scenario 1, 1 s per step, 15 px per step along +x from (100, 300):
   republished twice (the sim does so while it waits for a command);
 - trial 2 (testing): steering 20, -20 deg, arrival at step 2;
 - trial 3 (testing) starts but has not ended when the recording stops.
-With the 1 deg movement threshold: trial 1 has 1 steering movement, trial 2 has 2.
+With the 1 deg movement threshold (on /trial/state, as the conductor writes it): trial 1
+has 1 steering movement, trial 2 has 2.
 """
 from importlib import resources
 
@@ -48,8 +49,11 @@ def reward_of(stamp_index):
     return [0.25 * stamp_index + 0.125 * group for group in range(len(GROUP_NAMES))]
 
 
-def write_run_bag(path, with_clock=False):
-    """The run above as a bag at `path`; returns the number of messages written."""
+def write_run_bag(path, with_clock=False, movement_threshold_deg=1.0):
+    """The run above as a bag at `path`; returns the number of messages written.
+
+    movement_threshold_deg=None writes /trial/state without it, as conductors once did.
+    """
     clock = MessageClock()
     with BagWriter(path) as bag:
         for topic, type_name in TOPIC_TYPES.items():
@@ -67,7 +71,8 @@ def write_run_bag(path, with_clock=False):
         write(m.SCENARIO_MAP, String(data=text))
         stamp_index = 0
         for trial, (phase, steps, republished) in enumerate(TRIALS, start=1):
-            write(m.TRIAL_STATE, m.trial_state_message(phase, trial, len(TRIALS)))
+            write(m.TRIAL_STATE, m.trial_state_message(phase, trial, len(TRIALS),
+                                                       movement_threshold_deg))
             for step, (theta_deg, outcome) in enumerate(steps):
                 stamp_ns = stamp_index * m.period_ns(PERIOD_S)
                 pose = (START_PX[0] + 15.0 * step, START_PX[1], 0.0)

@@ -50,6 +50,29 @@ def test_a_larger_movement_threshold_counts_fewer_moves(tmp_path):
     assert [t['steering_moves'] for t in trials] == [0, 2]
 
 
+def test_the_bag_s_own_movement_threshold_counts_and_the_option_overrides_it(tmp_path):
+    bag = tmp_path / 'run.mcap'
+    write_run_bag(bag, movement_threshold_deg=10.0)
+    summary = analyze(bag).summary
+    assert [t['steering_moves'] for t in summary['trials']] == [0, 2]
+    assert (summary['movement_threshold_deg'], summary['movement_threshold_source']) == \
+        (10.0, '/trial/state')
+    overridden = analyze(bag, movement_threshold_deg=1.0).summary
+    assert [t['steering_moves'] for t in overridden['trials']] == [1, 2]
+    assert overridden['movement_threshold_source'] == 'option'
+
+
+def test_a_bag_without_its_threshold_counts_above_1_deg_and_says_so(tmp_path, capsys):
+    bag = tmp_path / 'old.mcap'
+    write_run_bag(bag, movement_threshold_deg=None)
+    assert snn_nav(['analyze', str(bag), '--out', str(tmp_path / 'out')]) == 0
+    summary = json.loads((tmp_path / 'out' / 'summary.json').read_text())
+    assert summary['trials'] == EXPECTED_TRIALS
+    assert (summary['movement_threshold_deg'], summary['movement_threshold_source']) == \
+        (1.0, 'default')
+    assert 'does not record its movement threshold' in capsys.readouterr().out
+
+
 def test_a_bag_cut_short_is_analysed_as_far_as_it_goes(tmp_path, capsys):
     whole, cut = tmp_path / 'whole.mcap', tmp_path / 'cut.mcap'
     write_run_bag(whole)
@@ -95,3 +118,4 @@ def test_a_recorded_launch_analyses_to_the_result_it_printed(tmp_path, ros_domai
                             f'{result["sr_testing"]}')
     summary = analyze(bag).summary
     assert {key: summary[key] for key in RESULT_KEYS} == {key: result[key] for key in RESULT_KEYS}
+    assert summary['movement_threshold_source'] == '/trial/state'   # the conductor's

@@ -102,6 +102,9 @@ def test_trial_state_is_readable_yaml():
     msg = m.trial_state_message('testing', 4, 20)
     assert msg.data == '{phase: testing, trial: 4, trials: 20}'
     assert m.trial_state_from_message(msg) == {'phase': 'testing', 'trial': 4, 'trials': 20}
+    msg = m.trial_state_message('learning', 3, 20, 0.1)
+    assert msg.data == '{phase: learning, trial: 3, trials: 20, movement_threshold_deg: 0.1}'
+    assert m.trial_state_from_message(msg)['movement_threshold_deg'] == 0.1
 
 
 def test_period_ns_rejects_nonsense():

@@ -34,6 +34,13 @@ def test_tune_writes_a_study_that_a_second_call_resumes(tmp_path):
         assert (tmp_path / plot).read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
 
 
+def test_a_study_refuses_trials_made_another_way(tmp_path, capsys):
+    assert main(TINY + ['--trials', '1', '--out', str(tmp_path)]) == 0
+    assert main(TINY + ['--trials', '2', '--seeds', '2', '--out', str(tmp_path)]) == 2
+    assert "pick another --study name" in capsys.readouterr().err
+    assert len(tune.complete_trials(_study(tmp_path))) == 1
+
+
 @pytest.mark.parametrize('url, problem', [
     ('nosuchdb://host/db', 'cannot open the database'),
     ('sqlite:////nonexistent-dir/optuna.db', 'unable to open database file'),

@@ -28,11 +28,11 @@ from std_srvs.srv import Trigger
 
 from sim_node.scenario import load_scenario
 from snn_nav import config
-from snn_nav.experiment import build_learner, session_phases, session_result, trial_record
+from snn_nav.experiment import movement_threshold_deg, session_phases, session_result
 from snn_nav.lockstep import StepAssembler
 from snn_nav.nodes import messages as m
 from snn_nav.nodes.runtime import BaseNode, Param, main as run_node
-from snn_nav.seeds import session_streams
+from snn_nav.trial_rebuild import TrialRebuilder
 
 CONTROLLER_OF_METHOD = {'Q': 'qlearning'}
 DEFAULT_CONTROLLER = 'snn_controller'
@@ -72,14 +72,14 @@ class ConductorNode(BaseNode):
         self.scenario = load_scenario(p['scenario'])
         counts = [None if p[name] < 0 else p[name] for name in ('learn', 'test')]
         self.plan = trial_plan(session_phases(self.scenario, self.method, *counts))
-        self.period_s = float(p['control_period_s'])
         overrides = config.load_overrides(p['config']) if p['config'] else None
-        # What counts as a steering movement is the learner's own (experiment.build_learner).
-        self.movement_threshold_deg = build_learner(
-            self.method, overrides, session_streams(p['seed'])).movement_threshold_deg
+        # What counts as a steering movement is the learner's own; it goes out on
+        # /trial/state so that a bag's analysis counts N_mv as this run does.
+        self.movement_threshold_deg = movement_threshold_deg(
+            config.method_config(self.method, overrides))
+        self.rebuilder = TrialRebuilder(float(p['control_period_s']), self.movement_threshold_deg)
         self.controller = controller_node_name(self.method)
         self.trials = []
-        self.current = None            # the trial being recorded: path and steering moves
         self.trials_ended = 0
         self.started = False
         self.resumed_ns = None
@@ -101,7 +101,7 @@ class ConductorNode(BaseNode):
     # --- start-up ---------------------------------------------------------------------
     def _start_when_ready(self):
         """Once the sim, the controller and trial 1's first step are here: check, resume."""
-        if self.started or self.current is None:
+        if self.started or self.rebuilder.trial is None:
             return
         if not (self.sim_params.services_are_ready() and self.reset_client.service_is_ready()
                 and self.controller_params.services_are_ready() and self.recorder_ready()):
@@ -163,25 +163,17 @@ class ConductorNode(BaseNode):
         return receive
 
     def on_step(self, odom, event):
+        """Only the plan's next trial is recorded."""
         index = len(self.trials)
         if event.trial != index + 1 or index >= len(self.plan):
             return
-        if event.step == 0:
-            self.current = {'path': [], 'steering_moves': 0}
-        elif self.current is None:
-            return
-        else:
-            theta_deg = m.theta_from_angular_z(odom.twist.twist.angular.z, self.period_s)
-            self.current['steering_moves'] += abs(theta_deg) > self.movement_threshold_deg
-        self.current['path'].append(m.position_px(odom))
-        if event.outcome != 'running':
-            self.end_trial(event)
+        record = self.rebuilder.add(odom, event)
+        if record is not None:
+            self.end_trial(event, record)
 
-    def end_trial(self, event):
+    def end_trial(self, event, record):
         phase, _, _ = self.plan[len(self.trials)]
-        self.trials.append({'phase': phase, **trial_record(
-            event.outcome, event.step, self.current['steering_moves'], self.current['path'])})
-        self.current = None
+        self.trials.append({'phase': phase, **record})
         self.get_logger().info(f'trial {len(self.trials)}/{len(self.plan)} ({phase}): '
                                f'{event.outcome} after {event.step} steps')
         if len(self.trials) == len(self.plan):
@@ -215,7 +207,8 @@ class ConductorNode(BaseNode):
 
     def publish_state(self, trial):
         phase, _, _ = self.plan[trial - 1]
-        self.state_pub.publish(m.trial_state_message(phase, trial, len(self.plan)))
+        self.state_pub.publish(m.trial_state_message(phase, trial, len(self.plan),
+                                                     self.movement_threshold_deg))
 
     # --- the end ------------------------------------------------------------------------
     def _on_trials_ended(self, msg):

@@ -1,0 +1,53 @@
+"""The core imports no rclpy: analysis, experiments and the world run where ROS is absent.
+
+Core is every module of sim_node and snn_nav outside snn_nav/nodes/ and */node.py.
+Each is imported in turn in a fresh interpreter (this test process has rclpy loaded
+already), checking sys.modules after each import, so the report names the module that
+pulled rclpy in.
+"""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+CHECK = """
+import importlib, json, sys
+for name in sys.argv[1:]:
+    importlib.import_module(name)
+    if 'rclpy' in sys.modules:
+        print(json.dumps(name))
+        break
+else:
+    print(json.dumps(None))
+"""
+
+
+def core_modules():
+    """Dotted names of the core modules, from the source tree."""
+    paths = [path for package in ('sim_node', 'snn_nav')
+             for path in sorted((ROOT / package).rglob('*.py'))]
+    return ['.'.join(path.relative_to(ROOT).with_suffix('').parts) for path in paths
+            if path.name != 'node.py' and 'nodes' not in path.relative_to(ROOT).parts]
+
+
+def test_core_modules_are_found():
+    modules = core_modules()
+    assert {'snn_nav.analysis', 'snn_nav.wire', 'snn_nav.trial_rebuild',
+            'sim_node.world'} <= set(modules)
+    assert not any(name.startswith('snn_nav.nodes') or name.endswith('.node')
+                   for name in modules)
+
+
+def test_no_core_module_imports_rclpy():
+    done = subprocess.run([sys.executable, '-c', CHECK, *core_modules()], cwd=ROOT,
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert json.loads(done.stdout.splitlines()[-1]) is None, \
+        f'importing {json.loads(done.stdout.splitlines()[-1])} loads rclpy'
+
+
+def test_the_check_sees_rclpy_when_a_node_module_loads_it():
+    done = subprocess.run([sys.executable, '-c', CHECK, 'snn_nav.wire', 'snn_nav.nodes.messages'],
+                          cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert json.loads(done.stdout.splitlines()[-1]) == 'snn_nav.nodes.messages'
