@@ -21,9 +21,9 @@ from typing import NamedTuple
 import numpy as np
 
 from sim_node.scenario import ScenarioError, load_scenario, shipped_scenarios
+from snn_nav import wire as m
 from snn_nav.bag_reader import BagReadError, read_bag
 from snn_nav.config import SteeringConfig
-from snn_nav import wire as m
 from snn_nav.experiment import phase_metrics
 from snn_nav.lockstep import StepAssembler
 from snn_nav.plots import plt, trajectory_figure

@@ -92,8 +92,8 @@ def _add_analyze(sub):
     analyze.add_argument('--out', default='runs/analysis',
                          help='folder for summary.json and the figures')
     analyze.add_argument('--movement-threshold-deg', type=float,
-                         help='|theta| above which a step is a steering movement, as the run '
-                              'was configured (default: the presets\' 1.0)')
+                         help='|theta| above which a step is a steering movement (default: '
+                              'the one the bag\'s /trial/state records, else the presets\' 1.0)')
     analyze.set_defaults(handler=_handler('snn_nav.analysis:cli_analyze'))
 
 

@@ -10,7 +10,7 @@ so an interrupted search resumes and several `tune` processes on several hosts s
 study; each stops when the study holds --trials complete trials.
 
 Objective (maximised): mean testing SR - NMV_TIE_BREAK * mean testing N_mv. N_mv is at
-most the step limit (400) per trial, so the penalty stays below 1/2500: it never
+most the step limit (400) per trial, so the penalty is at most 1/2500: it never
 outweighs one more testing success among fewer than 2,500 testing trials, and only
 breaks ties between equal success rates in favour of straighter paths.
 """

@@ -6,9 +6,10 @@ The stack starts with the sim paused in trial 1 (the sim draws trial 1 at start-
 as the in-process world's first reset does) and with the first phase's schedule and
 learning flag set at launch; the conductor checks both, turns the sim's auto_reset
 off and resumes it. From then on, at each outcome it records the trial (from /odom
-and /trial/outcome, matched by stamp), switches `learning` on the controller and
-`start_schedule` on the sim where the next trial's phase needs it, and calls the
-sim's reset. The phase and trial index go out latched on /trial/state. When the last
+and /trial/outcome, matched by stamp, rebuilt by `trial_rebuild` as analysis rebuilds
+a bag's), switches `learning` on the controller and `start_schedule` on the sim where
+the next trial's phase needs it, and calls the sim's reset. The phase, the trial index
+and the steering-movement threshold go out latched on /trial/state. When the last
 trial has ended and the controller has closed it (its ~/trials_ended), it writes
 result.json (experiment.session_result) and timing.json (session_wall_s: wall time
 from resuming trial 1 to the last outcome, start-up excluded) and exits; a failed
