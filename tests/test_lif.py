@@ -3,6 +3,7 @@ import math
 
 import numpy as np
 import pytest
+from spike_trains import train
 
 from snn_nav.config import NeuronConfig
 from snn_nav.lif import LIFConstants, simulate_window
@@ -10,14 +11,6 @@ from snn_nav.lif import LIFConstants, simulate_window
 NEURON = NeuronConfig()
 DT_MS = 1.0
 LIF = LIFConstants(NEURON, DT_MS)
-
-
-def train(n_steps, events):
-    events = sorted(events)
-    ptr = np.zeros(n_steps + 1, dtype=np.int64)
-    for step, _ in events:
-        ptr[step + 1] += 1
-    return np.cumsum(ptr), np.array([neuron for _, neuron in events], dtype=np.int64)
 
 
 def run(n_steps, input_events, w_ih, w_ho, v_hidden):

@@ -3,6 +3,7 @@ import math
 
 import numpy as np
 import pytest
+from spike_trains import train
 
 from snn_nav.config import PlasticityConfig
 from snn_nav.plasticity import EXP_SERIES_RADIUS, TraceConstants, _exp_small, apply_reward, \
@@ -11,15 +12,6 @@ from snn_nav.plasticity import EXP_SERIES_RADIUS, TraceConstants, _exp_small, ap
 DT_MS = 1.0
 CFG = PlasticityConfig()
 CONSTANTS = TraceConstants(CFG, DT_MS)
-
-
-def train(n_steps, events):
-    """CSR spike train from (step, neuron) events."""
-    events = sorted(events)
-    ptr = np.zeros(n_steps + 1, dtype=np.int64)
-    for step, _ in events:
-        ptr[step + 1] += 1
-    return np.cumsum(ptr), np.array([neuron for _, neuron in events], dtype=np.int64)
 
 
 def one_synapse_total(pre_step, post_step, n_steps=200):
