@@ -30,15 +30,20 @@ def _add_scenario(sub):
     show.set_defaults(handler=_handler('snn_nav.plots:cli_scenario_show'))
 
 
+def add_session_arguments(parser, out_default):
+    """The arguments of one session, the same in `snn-nav run` and the ROS launcher."""
+    parser.add_argument('--method', choices=METHODS, required=True)
+    parser.add_argument('--scenario', required=True, help='1, 2, 3, a name or a YAML path')
+    parser.add_argument('--seed', type=int, default=0)
+    parser.add_argument('--learn', type=int, help='learning trials (default: the paper\'s count)')
+    parser.add_argument('--test', type=int, help='testing trials (default: the paper\'s count)')
+    parser.add_argument('--config', help='YAML overriding the preset\'s open parameters')
+    parser.add_argument('--out', default=out_default, help='output folder (result.json, ...)')
+
+
 def _add_run(sub):
     run = sub.add_parser('run', help='one learning + testing session in one process')
-    run.add_argument('--method', choices=METHODS, required=True)
-    run.add_argument('--scenario', required=True, help='1, 2, 3, a name or a YAML path')
-    run.add_argument('--seed', type=int, default=0)
-    run.add_argument('--learn', type=int, help='learning trials (default: the paper\'s count)')
-    run.add_argument('--test', type=int, help='testing trials (default: the paper\'s count)')
-    run.add_argument('--config', help='YAML overriding the preset\'s open parameters')
-    run.add_argument('--out', default='runs/latest', help='output folder (result.json, figures)')
+    add_session_arguments(run, 'runs/latest')
     run.add_argument('--no-figures', action='store_true', help='write result.json only')
     run.set_defaults(handler=_handler('snn_nav.experiment:cli_run'))
 

@@ -18,7 +18,7 @@ from pathlib import Path
 
 from sim_node.scenario import load_scenario
 from snn_nav import isolation
-from snn_nav.cli import METHODS
+from snn_nav.cli import add_session_arguments
 from snn_nav.experiment import session_phases
 
 NODE_MODULES = {
@@ -198,13 +198,7 @@ def build_parser():
     parser = argparse.ArgumentParser(
         prog='run_experiment', description='One learning + testing session over ROS 2 '
         '(the same result.json as `snn-nav run`).')
-    parser.add_argument('--method', choices=METHODS, required=True)
-    parser.add_argument('--scenario', required=True, help='1, 2, 3, a name or a YAML path')
-    parser.add_argument('--seed', type=int, default=0)
-    parser.add_argument('--learn', type=int, help='learning trials (default: the paper\'s)')
-    parser.add_argument('--test', type=int, help='testing trials (default: the paper\'s)')
-    parser.add_argument('--config', help='YAML overriding the preset\'s open parameters')
-    parser.add_argument('--out', default='runs/ros-latest', help='folder for result.json')
+    add_session_arguments(parser, 'runs/ros-latest')
     parser.add_argument('--record', metavar='FILE.mcap', help='record every topic to a bag')
     parser.add_argument('--isolated', action='store_true',
                         help='run the stack in a fresh loopback-only network namespace')
