@@ -7,6 +7,7 @@ have plasticity on (epsilon-greedy for Q-learning); testing trials freeze the ag
 The ROS conductor mirrors this loop over topics.
 """
 import json
+import sys
 from pathlib import Path
 from typing import Callable, NamedTuple
 
@@ -186,10 +187,14 @@ def write_figures(result, scenario, out_dir, weights_before, weights_after):
 
 
 def cli_run(args):
-    overrides = config.load_overrides(args.config) if args.config else None
-    result = run_session(args.method, args.scenario, args.seed, args.learn, args.test,
-                         overrides, progress=True, out_dir=args.out,
-                         figures=not args.no_figures)
+    try:
+        overrides = config.load_overrides(args.config) if args.config else None
+        result = run_session(args.method, args.scenario, args.seed, args.learn, args.test,
+                             overrides, progress=True, out_dir=args.out,
+                             figures=not args.no_figures)
+    except ValueError as error:          # ScenarioError, ConfigError, bad counts
+        print(f'snn-nav run: {error}', file=sys.stderr)
+        return 2
     print(f'{result["method"]} scenario {result["scenario"]} seed {result["seed"]}: '
           f'SR learning {_percent(result["sr_learning"])}, '
           f'testing {_percent(result["sr_testing"])}; '

@@ -9,6 +9,8 @@ Float64MultiArray, which has no stamp). Lockstep exactness rests on two rules:
   stamp, in stamp order, on a reliable keep-all topic, so the n-th one belongs to the
   n-th delivered stamp.
 Per topic, DDS reliable delivery keeps order, so steps complete in stamp order.
+StepAssembler matches the stamped parts; RewardPipeline pairs the SNN's steps with
+its rewards.
 """
 from collections import deque
 
@@ -17,29 +19,23 @@ class StepAssembler:
     """Collects the parts of each step; `add` returns the steps it completed, in order.
 
     stamped: names of the parts that carry the step's stamp (ns).
-    sequenced: names of the parts matched by order, one per delivered stamp.
     A delivered step is (stamp_ns, {part: value}).
     """
 
-    def __init__(self, stamped, sequenced=()):
+    def __init__(self, stamped):
         self.stamped = tuple(stamped)
-        self.sequenced = tuple(sequenced)
         if not self.stamped:
             raise ValueError('a step needs at least one stamped part')
         self.last_stamp_ns = None
         self._pending = {}
-        self._queues = {name: deque() for name in self.sequenced}
 
     def add(self, part, value, stamp_ns=None):
-        if part in self._queues:
-            self._queues[part].append(value)
-        elif part in self.stamped:
-            if stamp_ns is None:
-                raise ValueError(f'part {part!r} is stamped: give its stamp_ns')
-            if self.last_stamp_ns is None or stamp_ns > self.last_stamp_ns:
-                self._pending.setdefault(stamp_ns, {}).setdefault(part, value)
-        else:
-            raise ValueError(f'unknown part {part!r}; parts: {self.stamped + self.sequenced}')
+        if part not in self.stamped:
+            raise ValueError(f'unknown part {part!r}; parts: {self.stamped}')
+        if stamp_ns is None:
+            raise ValueError(f'part {part!r} is stamped: give its stamp_ns')
+        if self.last_stamp_ns is None or stamp_ns > self.last_stamp_ns:
+            self._pending.setdefault(stamp_ns, {}).setdefault(part, value)
         return self._complete()
 
     def _complete(self):
@@ -47,11 +43,56 @@ class StepAssembler:
         while True:
             ready = [stamp for stamp, parts in self._pending.items()
                      if len(parts) == len(self.stamped)]
-            if not ready or not all(self._queues.values()):
+            if not ready:
                 return delivered
             stamp_ns = min(ready)
             parts = self._pending.pop(stamp_ns)
-            parts.update((name, queue.popleft()) for name, queue in self._queues.items())
             self._pending = {s: p for s, p in self._pending.items() if s > stamp_ns}
             self.last_stamp_ns = stamp_ns
             delivered.append((stamp_ns, parts))
+
+
+class RewardPipeline:
+    """The SNN controller's order of work over its delivered steps and its rewards.
+
+    The n-th reward is the n-th delivered step's. A running step is acted on at once
+    (its window does not depend on its reward) and its reward learned before the next
+    step is handled; a step that ends the trial waits for its reward, which closes it.
+    Until a first reward has come, nothing is acted on: that reward proves the reward
+    node is up and receives every later step, so none is answered behind its back.
+    `add_step` and `add_reward` return the work now due, in order: ('act', step),
+    ('learn', reward) or ('close', step, reward).
+    """
+
+    def __init__(self):
+        self._steps = deque()            # (step, running) not yet handled
+        self._rewards = deque()          # rewards not yet paired with their step
+        self._awaiting_reward = False    # the last step acted; its reward is to come
+        self._reward_node_up = False     # a reward has come
+
+    def add_step(self, step, running):
+        self._steps.append((step, bool(running)))
+        return self._due()
+
+    def add_reward(self, reward):
+        self._rewards.append(reward)
+        self._reward_node_up = True
+        return self._due()
+
+    def _due(self):
+        due = []
+        while True:
+            if self._awaiting_reward:
+                if not self._rewards:
+                    return due
+                due.append(('learn', self._rewards.popleft()))
+                self._awaiting_reward = False
+            elif not self._steps or not self._reward_node_up:
+                return due
+            elif self._steps[0][1]:
+                due.append(('act', self._steps.popleft()[0]))
+                self._awaiting_reward = True
+            elif self._rewards:
+                due.append(('close', self._steps.popleft()[0], self._rewards.popleft()))
+            else:
+                return due

@@ -18,7 +18,7 @@ from snn_nav.encoding import N_STATES, state_index
 from snn_nav.snn_agent import AgentStep
 
 ACTION_NAMES = ('forward', 'left', 'right')
-ACTIONS_DEG = (0.0, -30.0, 30.0)
+ACTIONS_DEG = (0.0, -30.0, 30.0)     # theta of each action (> 0 turns right)
 
 
 @dataclass(frozen=True)

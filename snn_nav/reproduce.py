@@ -9,6 +9,7 @@ import sys
 import time
 from pathlib import Path
 
+from sim_node.scenario import load_scenario
 from snn_nav import stats, sweep
 
 # SPEC 9's table: (SR-learning %, SR-testing %, N_mv) per method and scenario number.
@@ -58,6 +59,8 @@ def summarise(labels, results):
         for key in SUMMARY_KEYS:
             values = [run[key] for run in runs if run[key] is not None]
             mean, ci95 = stats.mean_ci95(values) if values else (None, (None, None))
+            if values and key.startswith('sr_'):      # a rate cannot leave [0, 1]
+                ci95 = (max(ci95[0], 0.0), min(ci95[1], 1.0))
             row[key], row[f'{key}_ci95'] = mean, list(ci95)
         summary.append(row)
     return summary
@@ -73,7 +76,8 @@ def _cell(mean, ci95, percent):
 def table_markdown(summary, command, wall_s):
     """The summary as one Markdown table per scenario, the paper's numbers beside ours."""
     lines = [f'Command: `{command}`  ', f'Wall time: {wall_s:.0f} s', '',
-             'Means over seeds with 95% t-intervals; (paper) is the paper\'s single run. '
+             'Means over seeds with 95% t-intervals (SR intervals clipped to [0, 100%]); '
+             '(paper) is the paper\'s single run. '
              'N_mv is per trial in the testing phase (the paper took Q-learning\'s from '
              'learning: N_mv learn).', '']
     for scenario in dict.fromkeys(row['scenario'] for row in summary):
@@ -103,6 +107,8 @@ def _scenario_key(spec):
 def reproduce(methods, scenarios, seeds, out_dir, workers=2, scheduler=None, quick=False,
               figures=False, ablation=None, command='snn-nav reproduce'):
     """Run the grid, write results.json and table.md to out_dir, return the summary."""
+    for scenario in scenarios:          # a bad name fails here, before any run starts
+        load_scenario(str(scenario))
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     sizes = {'n_learn': QUICK['n_learn'], 'n_test': QUICK['n_test']} if quick else {}
@@ -135,15 +141,17 @@ def cli_reproduce(args):
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     command = ('snn-nav reproduce ' + ' '.join(
         [f'--seeds {args.seeds}', f'--first-seed {args.first_seed}',
-         f'--workers {args.workers}', '--methods ' + ' '.join(args.methods),
-         '--scenarios ' + ' '.join(args.scenarios), f'--out {args.out}']
+         f'--workers {args.workers}']
+        + ([] if args.ablation else ['--methods ' + ' '.join(args.methods)])
+        + ['--scenarios ' + ' '.join(args.scenarios), f'--out {args.out}']
         + (['--quick'] if args.quick else []) + (['--figures'] if args.figures else [])
         + ([f'--ablation {args.ablation}'] if args.ablation else [])))
     try:
         reproduce(args.methods, args.scenarios, seeds, args.out, workers=args.workers,
                   scheduler=args.scheduler, quick=args.quick, figures=args.figures,
                   ablation=args.ablation, command=command)
-    except sweep.SweepError as error:      # unreachable scheduler, or a run that failed
+    except (sweep.SweepError, ValueError) as error:   # a bad scenario or worker count,
+        # an unreachable scheduler, or a run that failed
         print(f'snn-nav reproduce: {error}', file=sys.stderr)
         return 2
     print((Path(args.out) / 'table.md').read_text())

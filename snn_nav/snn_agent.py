@@ -77,11 +77,13 @@ class SNNAgent:
         self._workspaces = (EligibilityWorkspace(self.layout.n_input, self.layout.n_hidden,
                                                  n_steps),
                             EligibilityWorkspace(self.layout.n_hidden, 2, n_steps))
+        self._pending_integrals = None   # (ih, ho) of a learning window awaiting `learn`
         self.begin_trial()
 
     # -- the agents' protocol ---------------------------------------------------------
     def begin_trial(self):
         """Reset the network state (v, refractory, P+, P-, z); weights persist (SPEC 4)."""
+        self._require_no_pending('begin_trial')
         n_in, n_hid = self.layout.n_input, self.layout.n_hidden
         v_rest = self.cfg.neuron.v_rest_mv
         self.state = {
@@ -94,15 +96,35 @@ class SNNAgent:
 
     def step(self, obs, reward, learning):
         """One control step; `reward` (12,) in GROUP_NAMES order is computed from `obs`."""
+        if learning:
+            self._check_reward(reward)          # a bad reward fails before any draw
+        step = self.act(obs, learning)
+        if learning:
+            self.learn(reward)
+        return step
+
+    def act(self, obs, learning):
+        """Run the window for `obs` and steer; while learning, `learn` must follow."""
         rates_hz = group_frequencies_hz(obs, self.cfg.network.frequency_table)
-        window = self.run_window(rates_hz, reward, learning)
+        window = self._simulate(rates_hz, learning)
         motor_rates_hz = window.motor_counts / (self.cfg.simulation.window_ms / 1000.0)
         return AgentStep(theta_deg=self.steering_deg(motor_rates_hz),
                          motor_rates_hz=motor_rates_hz,
                          group_spike_counts=self._group_spike_counts(window))
 
+    def learn(self, reward):
+        """The last learning window's update with `reward`, computed from its `obs`."""
+        if self._pending_integrals is None:
+            raise RuntimeError('learn needs a window to apply: call act(obs, learning=True) '
+                               'first, once per learn')
+        reward = self._check_reward(reward)
+        integral_ih, integral_ho = self._pending_integrals
+        self._pending_integrals = None
+        self._apply(reward, integral_ih, integral_ho)
+
     def end_trial(self, reward, learning):
         """The terminal reward on the eligibility left after the last window."""
+        self._require_no_pending('end_trial')
         if not learning:
             return
         reward = self._check_reward(reward)
@@ -117,7 +139,16 @@ class SNNAgent:
         While learning, advance the eligibility and update the weights with `reward`;
         otherwise the eligibility is not tracked (testing trials never learn).
         """
-        reward = self._check_reward(reward) if learning else None
+        if learning:
+            self._check_reward(reward)
+        window = self._simulate(group_rates_hz, learning)
+        if learning:
+            self.learn(reward)
+        return window
+
+    def _simulate(self, group_rates_hz, learning):
+        """The window; while learning, its eligibility integrals are left pending."""
+        self._require_no_pending('act')
         group_rates_hz = np.asarray(group_rates_hz, dtype=np.float64)
         input_rates_hz = group_rates_hz[self.layout.input_group]
         sim = self.cfg.simulation
@@ -136,7 +167,7 @@ class SNNAgent:
             integral_ho = eligibility_window(window.hidden_train, window.motor_train,
                                              state['p_plus_hidden'], state['p_minus_motor'],
                                              state['z_ho'], self.traces, self._workspaces[1])
-            self._apply(reward, integral_ih, integral_ho)
+            self._pending_integrals = (integral_ih, integral_ho)
         return window
 
     def steering_deg(self, motor_rates_hz):
@@ -160,6 +191,11 @@ class SNNAgent:
                 (self.m_ho, integral_ho, self.layout.group_ho, self.layout.bound_ho_mv)):
             apply_reward(m, integral, group, per_group, bound, plasticity.gamma, plasticity.rule)
         self._refresh_weights()
+
+    def _require_no_pending(self, what):
+        if self._pending_integrals is not None:
+            raise RuntimeError(f'{what}: the last learning window still awaits its reward; '
+                               'call learn(reward) first')
 
     def _refresh_weights(self):
         self.w_ih, self.w_ho = signed_weights(self.layout, self.m_ih, self.m_ho)
@@ -187,6 +223,7 @@ class SNNAgent:
     # -- persistence -------------------------------------------------------------------
     def save(self, path):
         """Weights, config, RNG state and network state as plain arrays (no pickle)."""
+        self._require_no_pending('save')
         arrays = {f'state_{name}': self.state[name] for name in STATE_ARRAYS}
         np.savez(path, m_ih=self.m_ih, m_ho=self.m_ho,
                  config_yaml=np.array(config_module.to_yaml(self.cfg)),

@@ -71,3 +71,8 @@ def test_cli_run_writes_result_and_figures(tmp_path):
 def test_bad_trial_count_is_named():
     with pytest.raises(ValueError, match='trial counts'):
         run_session('Q', '1', seed=0, n_learn=-1, n_test=0, progress=False)
+
+
+def test_cli_run_names_a_bad_scenario(tmp_path, capsys):
+    assert main(['run', '--method', 'Q', '--scenario', '9', '--out', str(tmp_path)]) == 2
+    assert "no shipped scenario 'scenario9'" in capsys.readouterr().err

@@ -38,8 +38,11 @@ def test_summarise_groups_by_method_and_scenario():
     (row,) = reproduce.summarise(['S4', 'S4'], runs)
     assert row['method'] == 'S4' and row['scenario'] == 1 and row['seeds'] == 2
     assert row['sr_learning'] == pytest.approx(0.6)
-    half = math.tan(math.pi * 0.475) * math.sqrt(0.02) / math.sqrt(2)
-    assert row['sr_learning_ci95'] == pytest.approx([0.6 - half, 0.6 + half])
+    # Two seeds give a wide interval: t = 12.7, half width 12.7 * 0.141 / 1.41 = 1.27;
+    # a success rate's interval is clipped to [0, 1], a count's (N_mv) is not.
+    assert row['sr_learning_ci95'] == [0.0, 1.0]
+    half = math.tan(math.pi * 0.475) * math.sqrt(0.5) / math.sqrt(2)
+    assert row['nmv_testing_ci95'] == pytest.approx([0.5 - half, 0.5 + half])
     assert row['sr_testing_ci95'] == [1.0, 1.0]
 
 
@@ -66,3 +69,10 @@ def test_quick_reproduce_end_to_end_and_parallel_equals_serial(tmp_path):
     assert '| S4: M-RM, E+I hidden | 2 |' in table and '| 90% |' in table and '4.05%' in table
     assert parallel['runs'] == serial['runs']
     assert parallel['summary'] == serial['summary']
+
+
+def test_bad_scenario_is_named_before_any_run(tmp_path, capsys):
+    assert main(['reproduce', '--quick', '--scenarios', '1', 'nowhere.yaml',
+                 '--out', str(tmp_path / 'out')]) == 2
+    assert 'nowhere.yaml' in capsys.readouterr().err
+    assert not (tmp_path / 'out').exists()

@@ -10,7 +10,7 @@ import yaml
 from hypothesis import given, strategies as st
 
 from sim_node.observation import Observation
-from snn_nav.lockstep import StepAssembler
+from snn_nav.lockstep import RewardPipeline, StepAssembler
 from snn_nav.nodes import messages as m
 from snn_nav.rewards import GROUP_NAMES
 
@@ -129,16 +129,24 @@ def test_republished_copies_are_delivered_once():
     assert steps.add('scan', 's2', 2) == []
 
 
-def test_sequenced_part_pairs_with_the_next_stamp_in_order():
-    steps = StepAssembler(('scan',), ('reward',))
-    assert steps.add('scan', 's1', 1) == []               # reward not yet here: wait
-    assert steps.add('scan', 's1 copy', 1) == []
-    assert steps.add('reward', 'r1') == [(1, {'scan': 's1', 'reward': 'r1'})]
-    # A trial boundary: two steps back to back, rewards arrive first.
-    assert steps.add('reward', 'r2') == []
-    assert steps.add('reward', 'r3') == []
-    assert steps.add('scan', 's2', 2) == [(2, {'scan': 's2', 'reward': 'r2'})]
-    assert steps.add('scan', 's3', 3) == [(3, {'scan': 's3', 'reward': 'r3'})]
+def test_reward_pipeline_acts_at_once_and_learns_before_the_next_step():
+    work = RewardPipeline()
+    assert work.add_step('s1', running=True) == []                    # reward node not up
+    assert work.add_reward('r1') == [('act', 's1'), ('learn', 'r1')]
+    assert work.add_step('s2', running=True) == [('act', 's2')]       # no reward needed
+    assert work.add_step('s3', running=True) == []                    # held: r2 not applied
+    assert work.add_reward('r2') == [('learn', 'r2'), ('act', 's3')]
+    assert work.add_step('s4', running=False) == []                   # waits for r3, then r4
+    assert work.add_reward('r3') == [('learn', 'r3')]
+    assert work.add_reward('r4') == [('close', 's4', 'r4')]
+
+
+def test_reward_pipeline_pairs_rewards_that_come_first_by_order():
+    work = RewardPipeline()
+    assert work.add_reward('r1') == []                                # a latched reward
+    assert work.add_reward('r2') == []
+    assert work.add_step('s1', running=False) == [('close', 's1', 'r1')]
+    assert work.add_step('s2', running=True) == [('act', 's2'), ('learn', 'r2')]
 
 
 def test_unknown_or_unstamped_parts_are_errors():

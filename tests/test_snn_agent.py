@@ -199,3 +199,44 @@ def test_bad_reward_is_named():
         agent.step(OBS, np.zeros(3), True)
     with pytest.raises(TypeError, match='SNNConfig'):
         SNNAgent(method_config('Q'), np.random.default_rng(0))
+
+
+def test_act_then_learn_is_step_bit_for_bit():
+    """The pipelined split (act now, learn when the reward comes) changes nothing."""
+    stepped, split = agent_of('S4', seed=5), agent_of('S4', seed=5)
+    rewards = [route(1.2, -0.9), route(0.0, 0.0), route(-1.5, 0.4)]
+    for learning in (True, False):
+        for agent in (stepped, split):
+            agent.begin_trial()
+        for reward in rewards:
+            expected = stepped.step(OBS, reward, learning)
+            got = split.act(OBS, learning)
+            if learning:
+                split.learn(reward)
+            assert got.theta_deg == expected.theta_deg
+            np.testing.assert_array_equal(got.group_spike_counts, expected.group_spike_counts)
+        for agent in (stepped, split):
+            agent.end_trial(route(-2.0, -2.0), learning)
+        np.testing.assert_array_equal(split.m_ih, stepped.m_ih)
+        np.testing.assert_array_equal(split.m_ho, stepped.m_ho)
+        for name, value in stepped.state.items():
+            np.testing.assert_array_equal(split.state[name], value)
+        assert split.rng.bit_generator.state == stepped.rng.bit_generator.state
+
+
+def test_a_learning_window_must_be_learned_before_anything_else():
+    agent = agent_of()
+    with pytest.raises(RuntimeError, match='act'):
+        agent.learn(REWARD)                                  # nothing to apply
+    agent.act(OBS, learning=False)
+    with pytest.raises(RuntimeError, match='act'):
+        agent.learn(REWARD)                                  # a testing window learns nothing
+    agent.act(OBS, learning=True)
+    for misuse in (lambda: agent.act(OBS, True), lambda: agent.end_trial(REWARD, True),
+                   agent.begin_trial):
+        with pytest.raises(RuntimeError, match='awaits its reward'):
+            misuse()
+    with pytest.raises(ValueError, match='finite values'):
+        agent.learn(np.zeros(3))                             # still pending after a bad one
+    agent.learn(REWARD)
+    agent.end_trial(REWARD, True)

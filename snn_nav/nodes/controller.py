@@ -2,8 +2,9 @@
 
 Each step's observation (rebuilt from /ultrasonic, /target/distance, /target/angle,
 matched by stamp with /trial/outcome) and its reward (/reward, the next one in order)
-go to the agent, exactly as `experiment.run_trial` hands them over in one process:
-a running step is answered with one /cmd_vel (each stamp once, republished copies
+go to the agent, with the same results as `experiment.run_trial` in one process (the
+SNN controller acts before its reward comes and learns when it does; see
+SNNControllerNode): a running step is answered with one /cmd_vel (each stamp once, republished copies
 are ignored), the step that ends a trial gets no command and closes the trial with
 its terminal reward. `learning` may change while running; it takes effect at the next
 trial start, so a trial is either all learning or all testing. With `checkpoint`
@@ -24,7 +25,7 @@ from sim_node.observation import PX_PER_M
 from sim_node.world import STEP_PX
 from snn_nav import config
 from snn_nav.experiment import build_learner
-from snn_nav.lockstep import StepAssembler
+from snn_nav.lockstep import RewardPipeline, StepAssembler
 from snn_nav.nodes import messages as m
 from snn_nav.nodes.runtime import BaseNode, Param, main as run_node
 from snn_nav.rewards import MOTORS
@@ -51,7 +52,6 @@ class AgentNode(BaseNode):
     """An agent of the experiment protocol (SNN or Q-learning) on ROS topics."""
     METHOD = None               # fixed method, or None: the `method` parameter
     ALLOWED_METHODS = config.METHODS
-    SEQUENCED_PARTS = ()
 
     def __init__(self, name):
         super().__init__(name)
@@ -77,7 +77,7 @@ class AgentNode(BaseNode):
         self.trial = None
         self.trial_learning = None
         self.trials_ended = 0
-        self.assembler = StepAssembler(SENSOR_PARTS, self.SEQUENCED_PARTS)
+        self.assembler = StepAssembler(SENSOR_PARTS)
         sensor_qos = SENSOR_QOS[p['sensor_qos']]
         for part, kind, topic, qos in (
                 ('scan', LaserScan, m.ULTRASONIC, sensor_qos),
@@ -98,23 +98,36 @@ class AgentNode(BaseNode):
             self.on_step(stamp, parts)
 
     def reward(self, obs, outcome, parts):
-        """The reward of this step: from /reward (SNN) or computed here (Q-learning)."""
+        """The reward of this step, for the serial `on_step` (Q-learning computes it)."""
         raise NotImplementedError
 
     def on_step(self, stamp_ns, parts):
-        obs = m.observation_from_messages(parts['scan'], parts['distance'], parts['angle'])
-        event = m.trial_event_from_message(parts['event'])
+        obs, event = self.decode(parts)
+        self.enter_trial(event)
+        reward = self.reward(obs, event.outcome, parts)
+        if event.outcome == 'running':
+            self.command(self.agent.step(obs, reward, self.trial_learning))
+        else:
+            self.close_trial(reward)
+
+    @staticmethod
+    def decode(parts):
+        """The step's (Observation, TrialEvent) from its stamped messages."""
+        return (m.observation_from_messages(parts['scan'], parts['distance'], parts['angle']),
+                m.trial_event_from_message(parts['event']))
+
+    def enter_trial(self, event):
+        """Begin the agent's trial at a new trial's first step, fixing its learning flag."""
         if event.trial != self.trial:
             self.trial = event.trial
             self.trial_learning = bool(self.params['learning'])
             self.agent.begin_trial()
-        reward = self.reward(obs, event.outcome, parts)
-        if event.outcome == 'running':
-            step = self.agent.step(obs, reward, self.trial_learning)
-            self.cmd_pub.publish(m.twist_from_theta(step.theta_deg, self.speed_m_s,
-                                                    self.period_s))
-            self.publish_introspection(step)
-            return
+
+    def command(self, step):
+        self.cmd_pub.publish(m.twist_from_theta(step.theta_deg, self.speed_m_s, self.period_s))
+        self.publish_introspection(step)
+
+    def close_trial(self, reward):
         self.agent.end_trial(reward, self.trial_learning)
         self.save_checkpoint()
         self.trials_ended += 1
@@ -132,24 +145,48 @@ class AgentNode(BaseNode):
 
 
 class SNNControllerNode(AgentNode):
-    """The SNN (S1-S4) controller: sensors and /reward in, /cmd_vel out."""
+    """The SNN (S1-S4) controller: sensors and /reward in, /cmd_vel out.
+
+    Pipelined (lockstep.RewardPipeline; the window does not depend on its reward): a
+    running step acts and answers /cmd_vel as soon as its sensor parts are complete and
+    learns when its /reward comes; the next step waits until then, a trial's last step
+    for its terminal reward. So the reward node works while the sim steps, off the
+    critical path, with the serial loop's results.
+    """
     EXECUTABLE = 'snn_controller_node'
     PARAMETERS = (Param('method', 'S4', 'SNN preset: S1 | S2 | S3 | S4'),) + COMMON_PARAMETERS
     ALLOWED_METHODS = config.SNN_METHODS       # Q-learning is qlearning_node
-    SEQUENCED_PARTS = ('reward',)
 
     def __init__(self):
         super().__init__('snn_controller')
+        self.pipeline = RewardPipeline()
         self.create_subscription(Float64MultiArray, m.REWARD, self._on_reward,
                                  m.REWARD_READER_QOS)
         self.rates_pub = self.create_publisher(Float32MultiArray, m.MOTOR_RATES, m.STREAM_QOS)
         self.spikes_pub = self.create_publisher(Float32MultiArray, m.SPIKE_COUNTS, m.STREAM_QOS)
 
     def _on_reward(self, msg):
-        self.receive('reward', msg)
+        self.work(self.pipeline.add_reward(msg))
 
-    def reward(self, obs, outcome, parts):
-        return m.rewards_from_message(parts['reward'])
+    def on_step(self, stamp_ns, parts):
+        obs, event = self.decode(parts)
+        self.work(self.pipeline.add_step((obs, event), event.outcome == 'running'))
+
+    def work(self, due):
+        """Do the pipeline's due work: act (and answer), learn, or close the trial."""
+        for kind, *args in due:
+            if kind == 'learn':
+                reward_msg, = args
+                if self.trial_learning:
+                    self.agent.learn(m.rewards_from_message(reward_msg))
+            elif kind == 'act':
+                (obs, event), = args
+                self.enter_trial(event)
+                self.command(self.agent.act(obs, self.trial_learning))
+            else:
+                (_, event), reward_msg = args
+                self.enter_trial(event)
+                self.close_trial(m.rewards_from_message(reward_msg))
 
     def publish_introspection(self, step):
         self.rates_pub.publish(m.labelled_array(step.motor_rates_hz, MOTORS))

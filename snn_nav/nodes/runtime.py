@@ -63,6 +63,14 @@ def _help_parser(prog, description, params):
                + '\n'.join(lines))
 
 
+def _caused_by_interrupt(error):
+    while error is not None:
+        if isinstance(error, KeyboardInterrupt):
+            return True
+        error = error.__cause__ or error.__context__
+    return False
+
+
 def main(node_class, argv=None):
     """Run node_class() until Ctrl-C or shutdown; exit code 0 on a clean stop."""
     argv = list(sys.argv if argv is None else argv)
@@ -79,6 +87,10 @@ def main(node_class, argv=None):
             executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
         return node.exit_code
     except (KeyboardInterrupt, ExternalShutdownException):
+        return 0
+    except SystemError as error:               # Ctrl-C inside a numba call surfaces so
+        if not _caused_by_interrupt(error):
+            raise
         return 0
     except ValueError as error:
         print(f'{node_class.EXECUTABLE}: {error}', file=sys.stderr)
