@@ -5,7 +5,7 @@
                     [--out DIR] [--record FILE.mcap] [--isolated]
 
 Writes DIR/result.json (the same as `snn-nav run`) and DIR/agent.npz; exits non-zero,
-naming the node, if any node dies. See snn_nav/launch.py and docs/ros.md.
+naming the node, if any node dies. See snn_nav/launch.py and README "Running over ROS 2".
 """
 import sys
 

@@ -107,7 +107,7 @@ class PlasticityConfig:
     tau_z_ms: float = 25.0             # Florian's eligibility time constant (SPEC 4 Choice)
     # SPEC 4's 2e-5 moves the median weight 0.13% per |r| = 1 step here too (its
     # calibration), but drove one motor to its bound and the robot into endless circles.
-    # Tuned (S4, seeds 1000-1003, scenarios 1-3, docs/results.md): 2e-6..4e-6 learn best.
+    # Tuned (S4, seeds 1000-1003, scenarios 1-3, README "Results"): 2e-6..4e-6 learn best.
     gamma_multiplicative: float = 3e-6
     # Tuned like gamma_M (S3, seeds 1000-1002, scenarios 1 and 3): 1.25e-5..2.5e-5 learn
     # best; 5e-5 (gamma_M x 2.5 mV at SPEC's gamma_M) sends the robot into circles.
