@@ -51,10 +51,6 @@ class Bag:
             self._decoders[message.type_name] = DecoderFactory().decoder_for('cdr', schema)
         return self._decoders[message.type_name](message.data)
 
-    def definition(self, type_name):
-        """The `ros2msg` definition text the bag carries for `type_name`."""
-        return self._schemas[type_name].data.decode()
-
 
 def read_bag(path, topics=None):
     """The bag at `path` (only `topics`, if given); BagReadError names the problem."""
@@ -88,7 +84,8 @@ def read_bag(path, topics=None):
     if profile is None:
         raise BagReadError(f'bag {path}: no MCAP header (empty or not an MCAP file)')
     for channel in channels.values():
-        if channel.message_encoding != 'cdr' or schemas[channel.schema_id].encoding != 'ros2msg':
+        schema = schemas.get(channel.schema_id)
+        if channel.message_encoding != 'cdr' or schema is None or schema.encoding != 'ros2msg':
             raise BagReadError(f'bag {path}: topic {channel.topic} is not a ROS 2 topic '
                                f'(encoding {channel.message_encoding!r})')
     messages.sort(key=lambda pair: pair[0].log_time)

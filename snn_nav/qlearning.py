@@ -15,6 +15,7 @@ import numpy as np
 from sim_node.world import Outcome
 from snn_nav.config import RewardConfig
 from snn_nav.encoding import N_STATES, state_index
+from snn_nav.seeds import rng_from_state_json, rng_state_json
 from snn_nav.snn_agent import AgentStep
 
 ACTION_NAMES = ('forward', 'left', 'right')
@@ -107,16 +108,13 @@ class QLearningAgent:
     def save(self, path):
         """The table, the config and the policy stream's state, as plain arrays."""
         np.savez(path, q=self.q, config_json=np.array(json.dumps(asdict(self.cfg))),
-                 rng_state_json=np.array(json.dumps(self.rng.bit_generator.state)))
+                 rng_state_json=np.array(rng_state_json(self.rng)))
 
     @classmethod
     def load(cls, path):
         with np.load(path, allow_pickle=False) as data:
             cfg = QLearningConfig(**json.loads(str(data['config_json'])))
-            state = json.loads(str(data['rng_state_json']))
-            bit_generator = getattr(np.random, state['bit_generator'])()
-            bit_generator.state = state
-            agent = cls(cfg, np.random.Generator(bit_generator))
+            agent = cls(cfg, rng_from_state_json(str(data['rng_state_json'])))
             if data['q'].shape != agent.q.shape:
                 raise ValueError(f'{path}: q table has shape {data["q"].shape}, '
                                  f'expected {agent.q.shape}')

@@ -3,6 +3,7 @@
 Each consumer owns its stream (the world, the network, the policy), so one process
 and the ROS stack, where each node builds only its own, draw the same numbers.
 """
+import json
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,3 +27,16 @@ def session_streams(seed):
 def stream(seed, name):
     """Only the generator `name` of session `seed` (what a single node needs)."""
     return getattr(session_streams(seed), name)
+
+
+def rng_state_json(rng):
+    """A generator's full state as JSON text (what a checkpoint stores, no pickle)."""
+    return json.dumps(rng.bit_generator.state)
+
+
+def rng_from_state_json(text):
+    """The generator `rng_state_json` described, continuing exactly where it stopped."""
+    state = json.loads(text)
+    bit_generator = getattr(np.random, state['bit_generator'])()
+    bit_generator.state = state
+    return np.random.Generator(bit_generator)

@@ -10,7 +10,6 @@ integral from then on without further spikes, tau_z * z.
 All random draws (initial weights, Poisson spikes) come from the one Generator the
 agent is given, the session's 'network' stream.
 """
-import json
 from dataclasses import dataclass
 from typing import Optional
 
@@ -24,6 +23,7 @@ from snn_nav.plasticity import EligibilityWorkspace, TraceConstants, apply_rewar
     eligibility_window, remaining_integral
 from snn_nav.poisson import poisson_spikes
 from snn_nav.rewards import GROUP_NAMES
+from snn_nav.seeds import rng_from_state_json, rng_state_json
 
 READINGS = ('us_right', 'us_right_diag', 'us_front', 'us_left_diag', 'us_left',
             'target_distance', 'target_angle')
@@ -227,7 +227,7 @@ class SNNAgent:
         arrays = {f'state_{name}': self.state[name] for name in STATE_ARRAYS}
         np.savez(path, m_ih=self.m_ih, m_ho=self.m_ho,
                  config_yaml=np.array(config_module.to_yaml(self.cfg)),
-                 rng_state_json=np.array(json.dumps(self.rng.bit_generator.state)), **arrays)
+                 rng_state_json=np.array(rng_state_json(self.rng)), **arrays)
 
     @classmethod
     def load(cls, path):
@@ -239,10 +239,7 @@ class SNNAgent:
                 if data[name].shape != expected.shape:
                     raise ValueError(f'{path}: {name} has shape {data[name].shape}, its '
                                      f'config needs {expected.shape}')
-            state = json.loads(str(data['rng_state_json']))
-            bit_generator = getattr(np.random, state['bit_generator'])()
-            bit_generator.state = state
-            agent = cls(cfg, np.random.Generator(bit_generator),
+            agent = cls(cfg, rng_from_state_json(str(data['rng_state_json'])),
                         magnitudes=(data['m_ih'].copy(), data['m_ho'].copy()))
             for name in STATE_ARRAYS:
                 agent.state[name][...] = data[f'state_{name}']

@@ -100,6 +100,7 @@ class RecorderNode(Node):
             type_name = types[0]
             publisher_qos = [p.qos_profile for p in publishers]
             try:
+                kind = message_class(type_name)
                 self.writer.add_topic(topic, type_name,
                                       [as_offered_qos(q) for q in publisher_qos],
                                       str(publishers[0].topic_type_hash))
@@ -108,7 +109,7 @@ class RecorderNode(Node):
                 self.excluded.add(topic)
                 continue
             self.recorded[topic] = self.create_subscription(
-                message_class(type_name), topic, partial(self.on_message, topic, type_name),
+                kind, topic, partial(self.on_message, topic, type_name),
                 subscription_qos(publisher_qos, self.queue_depth), raw=True)
             self.get_logger().info(f'recording {topic} [{type_name}]')
 
@@ -187,7 +188,8 @@ def main(argv=None):
         drain(node)
     except ExternalShutdownException:
         pass
-    failure = node.finish()
+    finally:
+        failure = node.finish()     # whatever ended the loop, the bag gets its summary
     node.destroy_node()
     rclpy.try_shutdown()
     if failure is not None:
