@@ -132,8 +132,7 @@ class SimNode(BaseNode):
     def advance(self, theta_deg):
         """One world step, its publication, and the next trial if this one ended."""
         obs, outcome = self.world.step(theta_deg)
-        applied_deg = max(-self.world.max_steer_deg, min(self.world.max_steer_deg, theta_deg))
-        self.publish_step(obs, outcome, applied_deg)
+        self.publish_step(obs, outcome, self.world.applied_theta_deg)
         if outcome is not Outcome.RUNNING:
             self.get_logger().info(f'trial {self.trial}: {outcome.value} after '
                                    f'{self.world.steps} steps')

@@ -47,6 +47,7 @@ class World:
         self.start_circle_index = None
         self.steps = 0
         self.outcome = None
+        self.applied_theta_deg = None   # the last step's steering, after the clip
         self._pose = None
         self._observation = None
 
@@ -114,6 +115,7 @@ class World:
         if not math.isfinite(theta_deg):
             raise ValueError(f'theta_deg must be finite, got {theta_deg!r}')
         theta_deg = min(max(theta_deg, -self.max_steer_deg), self.max_steer_deg)
+        self.applied_theta_deg = theta_deg     # after the clip: what the robot really did
         x_px, y_px, heading_rad = self._pose
         heading_rad = wrap_angle_rad(heading_rad - math.radians(theta_deg))
         dx_px, dy_px = self.step_px * math.cos(heading_rad), self.step_px * math.sin(heading_rad)

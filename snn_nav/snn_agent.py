@@ -96,17 +96,17 @@ class SNNAgent:
 
     def step(self, obs, reward, learning):
         """One control step; `reward` (12,) in GROUP_NAMES order is computed from `obs`."""
-        if learning:
-            self._check_reward(reward)          # a bad reward fails before any draw
-        step = self.act(obs, learning)
-        if learning:
-            self.learn(reward)
-        return step
+        return self._agent_step(self.run_window(self._group_rates_hz(obs), reward, learning))
 
     def act(self, obs, learning):
         """Run the window for `obs` and steer; while learning, `learn` must follow."""
-        rates_hz = group_frequencies_hz(obs, self.cfg.network.frequency_table)
-        window = self._simulate(rates_hz, learning)
+        return self._agent_step(self._simulate(self._group_rates_hz(obs), learning))
+
+    def _group_rates_hz(self, obs):
+        return group_frequencies_hz(obs, self.cfg.network.frequency_table)
+
+    def _agent_step(self, window):
+        """Steering and introspection from one simulated window."""
         motor_rates_hz = window.motor_counts / (self.cfg.simulation.window_ms / 1000.0)
         return AgentStep(theta_deg=self.steering_deg(motor_rates_hz),
                          motor_rates_hz=motor_rates_hz,
@@ -140,7 +140,7 @@ class SNNAgent:
         otherwise the eligibility is not tracked (testing trials never learn).
         """
         if learning:
-            self._check_reward(reward)
+            self._check_reward(reward)          # a bad reward fails before any draw
         window = self._simulate(group_rates_hz, learning)
         if learning:
             self.learn(reward)
