@@ -24,7 +24,7 @@ from sim_node.scenario import ScenarioError, load_scenario, shipped_scenarios
 from snn_nav import wire as m
 from snn_nav.bag_reader import BagReadError, read_bag
 from snn_nav.config import SteeringConfig
-from snn_nav.experiment import phase_metrics
+from snn_nav.experiment import percent_text, phase_metrics
 from snn_nav.lockstep import StepAssembler
 from snn_nav.plots import plt, trajectory_figure
 from snn_nav.rewards import GROUP_NAMES, MOTORS
@@ -209,10 +209,6 @@ def write_figures(analysis, out, bag_name):
     return written
 
 
-def _percent(fraction):
-    return 'n/a' if fraction is None else f'{100 * fraction:.0f}%'
-
-
 def _number(value):
     return 'n/a' if value is None else f'{value:.2f}'
 
@@ -245,8 +241,8 @@ def cli_analyze(args):
     phases = [t['phase'] for t in summary['trials']]
     print(f'{len(phases)} trials ({phases.count("learning")} learning, '
           f'{phases.count("testing")} testing) in {scenario.name}')
-    print(f'SR learning {_percent(summary["sr_learning"])}, testing '
-          f'{_percent(summary["sr_testing"])}; N_mv learning {_number(summary["nmv_learning"])}'
+    print(f'SR learning {percent_text(summary["sr_learning"])}, testing '
+          f'{percent_text(summary["sr_testing"])}; N_mv learning {_number(summary["nmv_learning"])}'
           f', testing {_number(summary["nmv_testing"])}')
     print('wrote ' + ', '.join(str(path) for path in written))
     return 0

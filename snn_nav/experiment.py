@@ -196,11 +196,12 @@ def cli_run(args):
         print(f'snn-nav run: {error}', file=sys.stderr)
         return 2
     print(f'{result["method"]} scenario {result["scenario"]} seed {result["seed"]}: '
-          f'SR learning {_percent(result["sr_learning"])}, '
-          f'testing {_percent(result["sr_testing"])}; '
+          f'SR learning {percent_text(result["sr_learning"])}, '
+          f'testing {percent_text(result["sr_testing"])}; '
           f'N_mv testing {result["nmv_testing"]}; written to {args.out}/result.json')
     return 0
 
 
-def _percent(fraction):
+def percent_text(fraction):
+    """A success rate for people: '63%', or 'n/a' for a phase with no trials."""
     return 'n/a' if fraction is None else f'{100 * fraction:.0f}%'

@@ -206,6 +206,17 @@ def trial_event_from_message(msg):
     return TrialEvent(int(values['trial']), int(values['step']), status.message)
 
 
+# The stamped messages that make one control step, matched by stamp: (part, type, topic).
+STEP_PARTS = (('scan', LaserScan, ULTRASONIC), ('distance', Range, TARGET_DISTANCE),
+              ('angle', Vector3Stamped, TARGET_ANGLE), ('event', DiagnosticArray, TRIAL_OUTCOME))
+
+
+def step_from_parts(parts):
+    """The step's (Observation, TrialEvent) from its STEP_PARTS messages, by part name."""
+    return (observation_from_messages(parts['scan'], parts['distance'], parts['angle']),
+            trial_event_from_message(parts['event']))
+
+
 def trial_state_message(phase, trial, trials, movement_threshold_deg=None):
     """The conductor's latched state, e.g. '{phase: learning, trial: 3, trials: 20,
     movement_threshold_deg: 1.0}': what a bag needs to count N_mv as the run did.

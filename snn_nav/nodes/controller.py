@@ -15,10 +15,8 @@ import os
 import sys
 from pathlib import Path
 
-from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import Twist, Vector3Stamped
+from geometry_msgs.msg import Twist
 from rclpy.qos import qos_profile_sensor_data
-from sensor_msgs.msg import LaserScan, Range
 from std_msgs.msg import Float32MultiArray, Float64MultiArray, UInt32
 
 from sim_node.observation import PX_PER_M
@@ -33,7 +31,6 @@ from snn_nav.seeds import session_streams
 from snn_nav.snn_agent import SPIKE_GROUP_NAMES
 
 SENSOR_QOS = {'reliable': m.STREAM_QOS, 'sensor_data': qos_profile_sensor_data}
-SENSOR_PARTS = ('scan', 'distance', 'angle', 'event')
 
 COMMON_PARAMETERS = (
     Param('config', '', 'YAML of overrides of the preset\'s open parameters (empty: none)'),
@@ -77,13 +74,10 @@ class AgentNode(BaseNode):
         self.trial = None
         self.trial_learning = None
         self.trials_ended = 0
-        self.assembler = StepAssembler(SENSOR_PARTS)
+        self.assembler = StepAssembler([part for part, _, _ in m.STEP_PARTS])
         sensor_qos = SENSOR_QOS[p['sensor_qos']]
-        for part, kind, topic, qos in (
-                ('scan', LaserScan, m.ULTRASONIC, sensor_qos),
-                ('distance', Range, m.TARGET_DISTANCE, sensor_qos),
-                ('angle', Vector3Stamped, m.TARGET_ANGLE, sensor_qos),
-                ('event', DiagnosticArray, m.TRIAL_OUTCOME, m.STREAM_QOS)):
+        for part, kind, topic in m.STEP_PARTS:
+            qos = m.STREAM_QOS if part == 'event' else sensor_qos   # events stay reliable
             self.create_subscription(kind, topic, self._stamped(part), qos)
         self.cmd_pub = self.create_publisher(Twist, m.CMD_VEL, m.STREAM_QOS)
         self.trials_pub = self.create_publisher(UInt32, '~/trials_ended', m.LATCHED_QOS)
@@ -102,19 +96,13 @@ class AgentNode(BaseNode):
         raise NotImplementedError
 
     def on_step(self, stamp_ns, parts):
-        obs, event = self.decode(parts)
+        obs, event = m.step_from_parts(parts)
         self.enter_trial(event)
         reward = self.reward(obs, event.outcome, parts)
         if event.outcome == 'running':
             self.command(self.agent.step(obs, reward, self.trial_learning))
         else:
             self.close_trial(reward)
-
-    @staticmethod
-    def decode(parts):
-        """The step's (Observation, TrialEvent) from its stamped messages."""
-        return (m.observation_from_messages(parts['scan'], parts['distance'], parts['angle']),
-                m.trial_event_from_message(parts['event']))
 
     def enter_trial(self, event):
         """Begin the agent's trial at a new trial's first step, fixing its learning flag."""
@@ -169,7 +157,7 @@ class SNNControllerNode(AgentNode):
         self.work(self.pipeline.add_reward(msg))
 
     def on_step(self, stamp_ns, parts):
-        obs, event = self.decode(parts)
+        obs, event = m.step_from_parts(parts)
         self.work(self.pipeline.add_step((obs, event), event.outcome == 'running'))
 
     def work(self, due):

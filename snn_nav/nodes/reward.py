@@ -9,9 +9,6 @@ per stamp, in stamp order: the controller matches the n-th reward to the n-th st
 import sys
 import time
 
-from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import Vector3Stamped
-from sensor_msgs.msg import LaserScan, Range
 from std_msgs.msg import Float64MultiArray
 
 from snn_nav import config
@@ -19,9 +16,6 @@ from snn_nav.lockstep import StepAssembler
 from snn_nav.nodes import messages as m
 from snn_nav.nodes.runtime import BaseNode, Param, main as run_node
 from snn_nav.rewards import group_rewards
-
-PARTS = (('scan', LaserScan, m.ULTRASONIC), ('distance', Range, m.TARGET_DISTANCE),
-         ('angle', Vector3Stamped, m.TARGET_ANGLE), ('event', DiagnosticArray, m.TRIAL_OUTCOME))
 
 
 class RewardNode(BaseNode):
@@ -42,8 +36,8 @@ class RewardNode(BaseNode):
                              f'got {p["method"]!r}')
         overrides = config.load_overrides(p['config']) if p['config'] else None
         self.cfg = config.method_config(p['method'], overrides)
-        self.assembler = StepAssembler([part for part, _, _ in PARTS])
-        for part, kind, topic in PARTS:
+        self.assembler = StepAssembler([part for part, _, _ in m.STEP_PARTS])
+        for part, kind, topic in m.STEP_PARTS:
             self.create_subscription(kind, topic, self._receiver(part), m.STREAM_QOS)
         self.pub = self.create_publisher(Float64MultiArray, m.REWARD, m.REWARD_WRITER_QOS)
 
@@ -54,11 +48,10 @@ class RewardNode(BaseNode):
         return receive
 
     def publish_reward(self, parts):
-        obs = m.observation_from_messages(parts['scan'], parts['distance'], parts['angle'])
-        outcome = m.trial_event_from_message(parts['event']).outcome
+        obs, event = m.step_from_parts(parts)
         if self.params['added_latency_s'] > 0:
             time.sleep(self.params['added_latency_s'])
-        self.pub.publish(m.reward_message(group_rewards(obs, outcome, self.cfg)))
+        self.pub.publish(m.reward_message(group_rewards(obs, event.outcome, self.cfg)))
 
 
 def main(argv=None):
