@@ -77,7 +77,7 @@ class SNNAgent:
         self._workspaces = (EligibilityWorkspace(self.layout.n_input, self.layout.n_hidden,
                                                  n_steps),
                             EligibilityWorkspace(self.layout.n_hidden, 2, n_steps))
-        self._pending_integrals = None   # (ih, ho) of a learning window awaiting `learn`
+        self._pending_window = None      # a learning window awaiting `learn`
         self.begin_trial()
 
     # -- the agents' protocol ---------------------------------------------------------
@@ -99,7 +99,11 @@ class SNNAgent:
         return self._agent_step(self.run_window(self._group_rates_hz(obs), reward, learning))
 
     def act(self, obs, learning):
-        """Run the window for `obs` and steer; while learning, `learn` must follow."""
+        """Run the window for `obs` and steer; while learning, `learn` must follow.
+
+        The eligibility of the window is left to `learn`: it needs only the window's
+        spikes, so over ROS it runs while the world steps instead of before the command.
+        """
         return self._agent_step(self._simulate(self._group_rates_hz(obs), learning))
 
     def _group_rates_hz(self, obs):
@@ -114,13 +118,12 @@ class SNNAgent:
 
     def learn(self, reward):
         """The last learning window's update with `reward`, computed from its `obs`."""
-        if self._pending_integrals is None:
+        if self._pending_window is None:
             raise RuntimeError('learn needs a window to apply: call act(obs, learning=True) '
                                'first, once per learn')
         reward = self._check_reward(reward)
-        integral_ih, integral_ho = self._pending_integrals
-        self._pending_integrals = None
-        self._apply(reward, integral_ih, integral_ho)
+        window, self._pending_window = self._pending_window, None
+        self._apply(reward, *self._eligibility(window))
 
     def end_trial(self, reward, learning):
         """The terminal reward on the eligibility left after the last window."""
@@ -147,7 +150,7 @@ class SNNAgent:
         return window
 
     def _simulate(self, group_rates_hz, learning):
-        """The window; while learning, its eligibility integrals are left pending."""
+        """The window; while learning, it is left pending for `learn`."""
         self._require_no_pending('act')
         group_rates_hz = np.asarray(group_rates_hz, dtype=np.float64)
         input_rates_hz = group_rates_hz[self.layout.input_group]
@@ -161,14 +164,18 @@ class SNNAgent:
         window = WindowResult(input_train, (hid_ptr, hid_neurons), (mot_ptr, mot_neurons),
                               np.bincount(mot_neurons, minlength=2).astype(np.float64))
         if learning:
-            integral_ih = eligibility_window(input_train, window.hidden_train,
-                                             state['p_plus_input'], state['p_minus_hidden'],
-                                             state['z_ih'], self.traces, self._workspaces[0])
-            integral_ho = eligibility_window(window.hidden_train, window.motor_train,
-                                             state['p_plus_hidden'], state['p_minus_motor'],
-                                             state['z_ho'], self.traces, self._workspaces[1])
-            self._pending_integrals = (integral_ih, integral_ho)
+            self._pending_window = window
         return window
+
+    def _eligibility(self, window):
+        """Advance P+, P- and z over a learning window: its integrals of z (ih, ho)."""
+        state = self.state
+        return (eligibility_window(window.input_train, window.hidden_train,
+                                   state['p_plus_input'], state['p_minus_hidden'],
+                                   state['z_ih'], self.traces, self._workspaces[0]),
+                eligibility_window(window.hidden_train, window.motor_train,
+                                   state['p_plus_hidden'], state['p_minus_motor'],
+                                   state['z_ho'], self.traces, self._workspaces[1]))
 
     def steering_deg(self, motor_rates_hz):
         """theta = gain * (f_left - f_right), clipped (SPEC 7)."""
@@ -193,7 +200,7 @@ class SNNAgent:
         self._refresh_weights()
 
     def _require_no_pending(self, what):
-        if self._pending_integrals is not None:
+        if self._pending_window is not None:
             raise RuntimeError(f'{what}: the last learning window still awaits its reward; '
                                'call learn(reward) first')
 
