@@ -187,41 +187,74 @@ def _exp_small(x):
     return (low + high * x4) + top * (x4 * x4)
 
 
-UPDATE_CHUNK = 512               # synapses per pass: the scratch stays in L1
+def group_runs(group):
+    """Each row's runs of consecutive synapses in one reward group, as CSR over rows:
+    (ptr, start, stop, group). The groups are blocks of the [pre, post] matrix (SPEC 6),
+    so a row has a handful of runs and the rule's rate is constant over each."""
+    group = np.asarray(group)
+    ptr, starts, stops, groups = [0], [], [], []
+    for row in group:
+        edges = np.flatnonzero(np.diff(row)) + 1
+        first = np.r_[0, edges]
+        starts.extend(first)
+        stops.extend(np.r_[edges, row.size])
+        groups.extend(row[first])
+        ptr.append(len(starts))
+    return tuple(np.array(values, dtype=np.int64) for values in (ptr, starts, stops, groups))
 
 
 @njit(cache=True)
-def _update(m, integral, group, per_group, bound, gamma, multiplicative):
-    """The rule over all synapses, chunk by chunk, in passes simple enough to vectorise."""
-    m, integral, group, bound = (m.reshape(-1), integral.reshape(-1), group.reshape(-1),
-                                 bound.reshape(-1))
-    x = np.empty(UPDATE_CHUNK)
-    factor = np.empty(UPDATE_CHUNK)
-    for first in range(0, m.size, UPDATE_CHUNK):
-        n = min(UPDATE_CHUNK, m.size - first)
-        for k in range(n):
-            x[k] = gamma * per_group[group[first + k]] * integral[first + k]
+def _update(m, w, sign_pre, integral, run_ptr, run_start, run_stop, run_group, per_group,
+            bound, gamma, multiplicative):
+    """The rule row by row, then w = sign_pre * m; every pass over a whole row vectorises."""
+    n_pre, n_post = m.shape
+    x, factor = np.empty(n_post), np.empty(n_post)
+    for j in range(n_pre):
+        m_row, w_row, integral_row, bound_row = m[j], w[j], integral[j], bound[j]
+        for k in range(run_ptr[j], run_ptr[j + 1]):
+            rate = gamma * per_group[run_group[k]]
+            for i in range(run_start[k], run_stop[k]):
+                x[i] = rate
+        largest = 0.0
+        for i in range(n_post):
+            x[i] = x[i] * integral_row[i]
+            largest = max(largest, abs(x[i]))
         if multiplicative:
-            for k in range(n):
-                factor[k] = _exp_small(x[k])
-            for k in range(n):
-                if abs(x[k]) > EXP_SERIES_RADIUS:
-                    factor[k] = math.exp(x[k])
-            for k in range(n):
-                m[first + k] = min(max(m[first + k] * factor[k], 0.0), bound[first + k])
+            for i in range(n_post):
+                factor[i] = _exp_small(x[i])
+            if largest > EXP_SERIES_RADIUS:
+                for i in range(n_post):
+                    if abs(x[i]) > EXP_SERIES_RADIUS:
+                        factor[i] = math.exp(x[i])
+            for i in range(n_post):
+                m_row[i] = min(max(m_row[i] * factor[i], 0.0), bound_row[i])
         else:
-            for k in range(n):
-                m[first + k] = min(max(m[first + k] + x[k], 0.0), bound[first + k])
+            for i in range(n_post):
+                m_row[i] = min(max(m_row[i] + x[i], 0.0), bound_row[i])
+        for i in range(n_post):
+            w_row[i] = sign_pre[j] * m_row[i]
 
 
-def apply_reward(m, integral, group, per_group_reward, bound, gamma, rule):
-    """Update magnitudes m in place by rule 'additive' or 'multiplicative', then clip.
+class RewardedProjection:
+    """One projection's magnitudes m [pre, post], its signed weights w = sign_pre * m
+    (Dale's law, kept current by every update) and what the rule needs per synapse:
+    its reward group (an index into the per-group rewards; the last entry, 0, is for
+    synapses that do not exist) and its bound."""
 
-    Synapse (j, i) belongs to reward group group[j, i] (an index into per_group_reward,
-    whose last entry is 0 for synapses that do not exist); `integral` is its integral of
-    z over the window the reward applies to.
-    """
-    if rule not in ('additive', 'multiplicative'):
-        raise ValueError(f"rule must be 'additive' or 'multiplicative', got {rule!r}")
-    _update(m, integral, group, np.asarray(per_group_reward, dtype=np.float64), bound,
-            float(gamma), rule == 'multiplicative')
+    def __init__(self, m, sign_pre, group, bound):
+        self.m = m
+        self.sign_pre = np.ascontiguousarray(sign_pre, dtype=np.float64)
+        self.bound = np.ascontiguousarray(bound, dtype=np.float64)
+        self.runs = group_runs(group)
+        self.w = self.sign_pre[:, None] * m
+
+    def apply_reward(self, integral, per_group_reward, gamma, rule):
+        """Update m in place by rule 'additive' or 'multiplicative', clip, refresh w.
+
+        `integral` is each synapse's integral of z over the window the reward applies to.
+        """
+        if rule not in ('additive', 'multiplicative'):
+            raise ValueError(f"rule must be 'additive' or 'multiplicative', got {rule!r}")
+        _update(self.m, self.w, self.sign_pre, integral, *self.runs,
+                np.asarray(per_group_reward, dtype=np.float64), self.bound, float(gamma),
+                rule == 'multiplicative')

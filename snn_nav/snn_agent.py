@@ -18,8 +18,8 @@ import numpy as np
 from snn_nav import config as config_module
 from snn_nav.encoding import group_frequencies_hz
 from snn_nav.lif import LIFConstants, simulate_window
-from snn_nav.network import build_layout, initial_magnitudes, signed_weights, weight_groups
-from snn_nav.plasticity import EligibilityWorkspace, TraceConstants, apply_reward, \
+from snn_nav.network import build_layout, initial_magnitudes, weight_groups
+from snn_nav.plasticity import EligibilityWorkspace, RewardedProjection, TraceConstants, \
     eligibility_window, remaining_integral
 from snn_nav.poisson import poisson_spikes
 from snn_nav.rewards import GROUP_NAMES
@@ -70,7 +70,10 @@ class SNNAgent:
         self.traces = TraceConstants(cfg.plasticity, cfg.simulation.dt_ms)
         self.m_ih, self.m_ho = initial_magnitudes(self.layout, rng) if magnitudes is None \
             else magnitudes
-        self._refresh_weights()
+        layout = self.layout
+        self.projections = (
+            RewardedProjection(self.m_ih, layout.sign_input, layout.group_ih, layout.bound_ih_mv),
+            RewardedProjection(self.m_ho, layout.sign_hidden, layout.group_ho, layout.bound_ho_mv))
         self._spike_group_of = self._spike_group_map()
         n_steps = cfg.simulation.steps_per_window
         self._spike_buffers = LIFConstants.spike_buffers(self.layout.n_hidden, 2, n_steps)
@@ -193,19 +196,23 @@ class SNNAgent:
             return
         per_group = np.append(reward, 0.0)        # index -1 (no synapse) -> no reward
         plasticity = self.cfg.plasticity
-        for m, integral, group, bound in (
-                (self.m_ih, integral_ih, self.layout.group_ih, self.layout.bound_ih_mv),
-                (self.m_ho, integral_ho, self.layout.group_ho, self.layout.bound_ho_mv)):
-            apply_reward(m, integral, group, per_group, bound, plasticity.gamma, plasticity.rule)
-        self._refresh_weights()
+        for projection, integral in zip(self.projections, (integral_ih, integral_ho)):
+            projection.apply_reward(integral, per_group, plasticity.gamma, plasticity.rule)
 
     def _require_no_pending(self, what):
         if self._pending_window is not None:
             raise RuntimeError(f'{what}: the last learning window still awaits its reward; '
                                'call learn(reward) first')
 
-    def _refresh_weights(self):
-        self.w_ih, self.w_ho = signed_weights(self.layout, self.m_ih, self.m_ho)
+    @property
+    def w_ih(self):
+        """Signed input -> hidden weights (mV), current with m_ih."""
+        return self.projections[0].w
+
+    @property
+    def w_ho(self):
+        """Signed hidden -> motor weights (mV), current with m_ho."""
+        return self.projections[1].w
 
     @staticmethod
     def _check_reward(reward):

@@ -6,7 +6,7 @@ import pytest
 from spike_trains import train
 
 from snn_nav.config import PlasticityConfig
-from snn_nav.plasticity import EXP_SERIES_RADIUS, TraceConstants, _exp_small, apply_reward, \
+from snn_nav.plasticity import EXP_SERIES_RADIUS, RewardedProjection, TraceConstants, _exp_small, \
     eligibility_window, remaining_integral
 
 DT_MS = 1.0
@@ -46,8 +46,8 @@ def test_weight_change_follows_the_window_shape_for_both_rules(rule):
     for delta in deltas:
         total = one_synapse_total(100, 100 + delta)
         m = np.array([[w0]])
-        apply_reward(m, np.array([[total]]), np.zeros((1, 1), dtype=np.int64),
-                     np.array([reward, 0.0]), np.array([[5.0]]), gamma, rule)
+        RewardedProjection(m, [1.0], [[0]], [[5.0]]).apply_reward(
+            np.array([[total]]), [reward, 0.0], gamma, rule)
         expected = w0 * (math.exp(gamma * reward * total) - 1) if rule == 'multiplicative' \
             else gamma * reward * total
         assert m[0, 0] - w0 == pytest.approx(expected, rel=1e-9)
@@ -128,11 +128,13 @@ def test_updates_clip_to_bounds_and_leave_unrewarded_synapses(rule):
     bound = np.array([[5.0, 5.0, 2.5, 5.0]])
     integral = np.array([[-1e6, 1e6, 1e6, 1e6]])
     group = np.array([[0, 0, 0, 1]])               # group 1 has no reward
-    apply_reward(m, integral, group, np.array([1.0, 0.0, 0.0]), bound, 1e-2, rule)
+    projection = RewardedProjection(m, [-1.0], group, bound)
+    projection.apply_reward(integral, [1.0, 0.0, 0.0], 1e-2, rule)
     assert m[0, 0] == 0.0 and m[0, 1] == 5.0 and m[0, 2] == 2.5 and m[0, 3] == 3.0
+    np.testing.assert_array_equal(projection.w, -m)     # w follows m, with the pre's sign
 
 
 def test_unknown_rule_is_named():
     with pytest.raises(ValueError, match='rule'):
-        apply_reward(np.ones((1, 1)), np.ones((1, 1)), np.zeros((1, 1), dtype=np.int64),
-                     np.zeros(2), np.ones((1, 1)), 1.0, 'hebbian')
+        RewardedProjection(np.ones((1, 1)), [1.0], [[0]], np.ones((1, 1))).apply_reward(
+            np.ones((1, 1)), np.zeros(2), 1.0, 'hebbian')
