@@ -8,8 +8,9 @@ rewards and the motor rates. Trials are rebuilt by the conductor's own code
 late joiners dropped). So `summary.json` equals the run's own result.json in
 `sr_learning`, `sr_testing`, `nmv_learning`, `nmv_testing` and `trials`.
 
-Reading and decoding need no ROS graph, start no node and import no rclpy: the bag's
-own schemas decode it (`bag_reader`) and the wire format is the nodes' (`wire`).
+Reading and decoding need no ROS graph, start no node and import no rclpy: a bag
+stores each message serialized, exactly as a raw subscription delivers it, so the
+nodes' own readers (`wire`'s `*_from_cdr`) read the records' bytes.
 """
 import json
 import sys
@@ -19,6 +20,7 @@ from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
+from std_msgs.msg import Float32MultiArray, Float64MultiArray
 
 from sim_node.scenario import ScenarioError, load_scenario, shipped_scenarios
 from snn_nav import wire as m
@@ -49,16 +51,17 @@ def scenario_from_map(text):
 
 
 def recorded_steps(bag):
-    """[(stamp_ns, odom, TrialEvent)] of every step, once each, in stamp order."""
-    assembler = StepAssembler(('odom', 'event'))
+    """[(stamp_ns, wire.OdomReading, TrialEvent)] of every step, once each, in stamp order."""
+    assembler = StepAssembler([step_part.part for step_part in m.TRIAL_RECORD_PARTS])
+    parts_of_topics = {step_part.topic: step_part for step_part in m.TRIAL_RECORD_PARTS}
     steps = []
     for message in bag.messages:
-        if message.topic not in (m.ODOM, m.TRIAL_OUTCOME):
+        step_part = parts_of_topics.get(message.topic)
+        if step_part is None:
             continue
-        decoded = bag.decode(message)
-        part = 'odom' if message.topic == m.ODOM else 'event'
-        for stamp_ns, parts in assembler.add(part, decoded, m.stamp_ns(decoded.header.stamp)):
-            steps.append((stamp_ns, parts['odom'], m.trial_event_from_message(parts['event'])))
+        for stamp_ns, parts in assembler.add(step_part.part, step_part.read(message.data),
+                                             step_part.stamp_ns(message.data)):
+            steps.append((stamp_ns, parts['odom'], parts['event']))
     return steps
 
 
@@ -72,7 +75,7 @@ def control_period_s(steps):
 def trial_states(bag):
     """{trial index: the conductor's state dict for it}, from /trial/state."""
     return {state['trial']: state for state in
-            (m.trial_state_from_message(bag.decode(msg)) for msg in bag.of(m.TRIAL_STATE))}
+            (m.trial_state_from_cdr(msg.data) for msg in bag.of(m.TRIAL_STATE))}
 
 
 def movement_threshold(states, override_deg=None):
@@ -106,13 +109,14 @@ def recorded_trials(steps, states, movement_threshold_deg):
     return trials
 
 
-def labelled_series(bag, topic, labels):
+def labelled_series(bag, topic, labels, message_type):
     """(times_s, values[n, len(labels)]) of a labelled-array topic; None if absent."""
     messages = bag.of(topic)
     if not messages:
         return None
     times_s = np.array([msg.log_time_ns for msg in messages]) / NS_PER_S
-    values = np.array([m.array_from_labelled(bag.decode(msg), labels) for msg in messages])
+    values = np.array([m.labelled_array_from_cdr(msg.data, labels, topic, message_type)
+                       for msg in messages])
     return times_s, values
 
 
@@ -175,7 +179,7 @@ def analyze(bag_path, movement_threshold_deg=None):
     if not maps:
         raise AnalysisError(f'bag {bag.path} has no {m.SCENARIO_MAP} message (the sim '
                             'latches it: was the recorder subscribed to every topic?)')
-    scenario = scenario_from_map(bag.decode(maps[-1]).data)
+    scenario = scenario_from_map(m.text_from_cdr(maps[-1].data, m.SCENARIO_MAP))
     steps, states = recorded_steps(bag), trial_states(bag)
     threshold_deg, threshold_source = movement_threshold(states, movement_threshold_deg)
     trials = recorded_trials(steps, states, threshold_deg)
@@ -189,8 +193,9 @@ def analyze(bag_path, movement_threshold_deg=None):
                                      default=None),
                'sr_learning': sr_learning, 'sr_testing': sr_testing,
                'nmv_learning': nmv_learning, 'nmv_testing': nmv_testing, 'trials': trials}
-    return Analysis(summary, scenario, labelled_series(bag, m.REWARD, GROUP_NAMES),
-                    labelled_series(bag, m.MOTOR_RATES, MOTORS),
+    return Analysis(summary, scenario,
+                    labelled_series(bag, m.REWARD, GROUP_NAMES, Float64MultiArray),
+                    labelled_series(bag, m.MOTOR_RATES, MOTORS, Float32MultiArray),
                     [stamp / NS_PER_S for stamp, _, event in steps if event.outcome != 'running'])
 
 

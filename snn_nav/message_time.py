@@ -8,15 +8,10 @@ a message without one (String, Twist, Float32MultiArray) is logged at the latest
 stamp seen before it, which is what `ros2 bag record --use-sim-time` does with /clock.
 A zero stamp means "not set" and is treated as no stamp.
 """
-import struct
-
+from snn_nav.cdr import leading_stamp_ns
 from snn_nav.mcap_schema import ros2msg_definition
 
 STAMP_TYPES = ('std_msgs/Header', 'builtin_interfaces/Time')
-# CDR encapsulation header: byte 1 says the byte order (0x01 little endian).
-_STAMP_LE = struct.Struct('<iI')
-_STAMP_BE = struct.Struct('>iI')
-_CDR_HEADER_BYTES = 4
 
 
 def leads_with_stamp(type_name):
@@ -26,15 +21,6 @@ def leads_with_stamp(type_name):
         if line:
             return line[0] in STAMP_TYPES
     return False
-
-
-def leading_stamp_ns(data):
-    """The stamp (sec, nanosec) at the start of a CDR message, in nanoseconds."""
-    if len(data) < _CDR_HEADER_BYTES + _STAMP_LE.size:
-        raise ValueError(f'CDR message of {len(data)} bytes is too short to hold a stamp')
-    layout = _STAMP_LE if data[1] & 1 else _STAMP_BE
-    sec, nanosec = layout.unpack_from(data, _CDR_HEADER_BYTES)
-    return sec * 1_000_000_000 + nanosec
 
 
 class MessageClock:
@@ -48,7 +34,7 @@ class MessageClock:
         """The log time of one serialized message of `type_name` ('pkg/msg/Type')."""
         if type_name not in self._stamped:
             self._stamped[type_name] = leads_with_stamp(type_name)
-        stamp_ns = leading_stamp_ns(data) if self._stamped[type_name] else 0
+        stamp_ns = leading_stamp_ns(data, type_name) if self._stamped[type_name] else 0
         if stamp_ns == 0:
             return self.latest_ns
         self.latest_ns = max(self.latest_ns, stamp_ns)

@@ -12,7 +12,8 @@ from snn_nav.experiment import trial_record
 
 
 class TrialRebuilder:
-    """Steps (odom, TrialEvent) in, in stamp order; `add` returns a trial when it ends.
+    """Steps (wire.OdomReading, TrialEvent) in, in stamp order; `add` returns a trial
+    when it ends.
 
     Steps of a trial whose step 0 was not seen (a recording started mid-trial) are
     skipped, so that trial yields no record.
@@ -32,9 +33,9 @@ class TrialRebuilder:
         elif event.trial != self.trial:
             return None
         else:
-            theta_deg = wire.theta_from_angular_z(odom.twist.twist.angular.z, self.period_s)
+            theta_deg = wire.theta_from_angular_z(odom.angular_z, self.period_s)
             self._steering_moves += abs(theta_deg) > self.movement_threshold_deg
-        self._path.append(wire.position_px(odom))
+        self._path.append(odom.position_px)
         if event.outcome == 'running':
             return None
         self.trial = None

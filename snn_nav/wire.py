@@ -2,10 +2,14 @@
 
 Every node builds and reads messages only through this module (re-exported with the
 QoS profiles by `snn_nav.nodes.messages`), and analysis reads bags through it, so the
-wire format (SI units, REP 103 signs, float32 readings) is written once. Only the
-generated message classes are imported, which load no rclpy. An Observation rebuilt
-from the three sensor messages is bit-identical to the one the world produced, which
-is what makes a ROS run and an in-process run follow the same trajectory.
+wire format (SI units, REP 103 signs, float32 readings) is written once. Builders
+make message objects (rclpy serializes them at publish); readers (`*_from_cdr`) take
+the serialized CDR bytes, which is what a raw subscription delivers and what a bag
+stores, and read only the fields the core needs (`cdr`): microseconds, where
+rclpy's conversion to message objects costs tens. Only the generated message
+classes are imported, which load no rclpy. An Observation rebuilt from the three
+sensor messages is bit-identical to the one the world produced, which is what makes
+a ROS run and an in-process run follow the same trajectory.
 """
 import array
 import functools
@@ -24,6 +28,7 @@ from std_msgs.msg import (Float32MultiArray, Float64MultiArray, MultiArrayDimens
 
 from sim_node.observation import (PX_PER_M, TARGET_RANGE_PX, ULTRASONIC_BEARINGS_DEG,
                                   ULTRASONIC_RANGE_PX, Observation)
+from snn_nav.cdr import CdrReader, leading_stamp_ns
 from snn_nav.rewards import GROUP_NAMES, OUTCOMES
 from snn_nav.scan_sectors import reduce_scan
 
@@ -55,11 +60,6 @@ OUTCOME_LEVELS = {'running': DiagnosticStatus.OK, 'arrival': DiagnosticStatus.OK
 # --- time -----------------------------------------------------------------------------
 def time_msg(stamp_ns):
     return Time(sec=int(stamp_ns // 1_000_000_000), nanosec=int(stamp_ns % 1_000_000_000))
-
-
-def stamp_ns(stamp):
-    """Nanoseconds of a builtin_interfaces/Time (a header's stamp)."""
-    return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
 def period_ns(period_s):
@@ -115,11 +115,32 @@ def observation_messages(obs, stamp_ns_):
             angle_message(obs.target_bearing_rad, stamp_ns_))
 
 
-def observation_from_messages(scan, distance, angle):
-    """The Observation of one step; the scan may have any beam count (scan_sectors)."""
-    ranges_m = reduce_scan(scan.ranges, scan.angle_min, scan.angle_increment,
-                           scan.range_min, scan.range_max)
-    return Observation(ranges_m, np.float32(distance.range), np.float32(angle.vector.z))
+def scan_sectors_from_cdr(data, topic=ULTRASONIC):
+    """The five sector ranges of a serialized LaserScan of any beam count (scan_sectors)."""
+    reader = CdrReader(data, f'sensor_msgs/LaserScan on {topic}')
+    reader.header()
+    angle_min_rad, _, angle_increment_rad, _, _, range_min_m, range_max_m = reader.float32s(
+        7, 'angle_min..range_max')
+    ranges_m = reader.float32_sequence('ranges')
+    reader.skip_sequence(4, 'intensities')
+    return reduce_scan(ranges_m, angle_min_rad, angle_increment_rad, range_min_m, range_max_m)
+
+
+def distance_from_cdr(data, topic=TARGET_DISTANCE):
+    """The float32 range of a serialized sensor_msgs/Range."""
+    reader = CdrReader(data, f'sensor_msgs/Range on {topic}')
+    reader.header()
+    reader.uint8('radiation_type')
+    _, _, _, distance_m, _ = reader.float32s(5, 'field_of_view..variance')
+    return np.float32(distance_m)
+
+
+def bearing_from_cdr(data, topic=TARGET_ANGLE):
+    """The bearing (vector.z, as float32) of a serialized geometry_msgs/Vector3Stamped."""
+    reader = CdrReader(data, f'geometry_msgs/Vector3Stamped on {topic}')
+    reader.header()
+    _, _, z = reader.float64s(3, 'vector')
+    return np.float32(z)
 
 
 # --- steering -------------------------------------------------------------------------
@@ -172,10 +193,22 @@ def odom_message(pose_px, theta_deg, speed_m_s, period_s, stamp_ns_):
     return msg
 
 
-def position_px(odom):
-    """(x_px, y_px) of an Odometry message."""
-    position = odom.pose.pose.position
-    return position.x * PX_PER_M, position.y * PX_PER_M
+class OdomReading(NamedTuple):
+    """What trial rebuilding needs of one /odom: where the robot is, how it got there."""
+    position_px: tuple          # (x_px, y_px)
+    angular_z: float            # twist.twist.angular.z (rad/s), REP 103
+
+
+def odometry_from_cdr(data, topic=ODOM):
+    """The OdomReading of a serialized nav_msgs/Odometry."""
+    reader = CdrReader(data, f'nav_msgs/Odometry on {topic}')
+    reader.header()
+    reader.string('child_frame_id')
+    x_m, y_m, _ = reader.float64s(3, 'pose.pose.position')
+    reader.skip(4 + 36 + 3, 8, 'pose.pose.orientation, pose.covariance, twist.twist.linear')
+    _, _, angular_z = reader.float64s(3, 'twist.twist.angular')
+    reader.skip(36, 8, 'twist.covariance')
+    return OdomReading((x_m * PX_PER_M, y_m * PX_PER_M), angular_z)
 
 
 # --- trial events and state -----------------------------------------------------------
@@ -200,21 +233,55 @@ def trial_event_message(event, stamp_ns_):
     return msg
 
 
-def trial_event_from_message(msg):
-    status = msg.status[0]
-    values = {pair.key: pair.value for pair in status.values}
-    return TrialEvent(int(values['trial']), int(values['step']), status.message)
+def trial_event_from_cdr(data, topic=TRIAL_OUTCOME):
+    """The TrialEvent of a serialized DiagnosticArray (its first status)."""
+    what = f'diagnostic_msgs/DiagnosticArray on {topic}'
+    reader = CdrReader(data, what)
+    reader.header()
+    if reader.count('status') == 0:
+        raise ValueError(f'{what}: no status (the trial event is status[0])')
+    reader.uint8('status[0].level')
+    reader.string('status[0].name')
+    outcome = reader.string('status[0].message')
+    reader.string('status[0].hardware_id')
+    values = {}
+    for _ in range(reader.count('status[0].values')):
+        key = reader.string('status[0].values[].key')
+        values[key] = reader.string('status[0].values[].value')
+    if outcome not in OUTCOMES:
+        raise ValueError(f'{what}: outcome {outcome!r} is not one of {OUTCOMES}')
+    try:
+        return TrialEvent(int(values['trial']), int(values['step']), outcome)
+    except (KeyError, ValueError):
+        raise ValueError(f'{what}: values {values} lack integer "trial" and "step"') from None
 
 
-# The stamped messages that make one control step, matched by stamp: (part, type, topic).
-STEP_PARTS = (('scan', LaserScan, ULTRASONIC), ('distance', Range, TARGET_DISTANCE),
-              ('angle', Vector3Stamped, TARGET_ANGLE), ('event', DiagnosticArray, TRIAL_OUTCOME))
+class StepPart(NamedTuple):
+    """One stamped message of a control step: its part name, type, topic and reader."""
+    part: str
+    message_type: type
+    topic: str
+    read: object                # serialized CDR -> the part's value
+
+    def stamp_ns(self, data):
+        return leading_stamp_ns(data, f'{self.message_type.__name__} on {self.topic}')
+
+
+# The stamped messages that make one control step, matched by stamp. Each is read as it
+# comes, so only the last one's reading is left between the step's arrival and the act.
+STEP_PARTS = (StepPart('scan', LaserScan, ULTRASONIC, scan_sectors_from_cdr),
+              StepPart('distance', Range, TARGET_DISTANCE, distance_from_cdr),
+              StepPart('angle', Vector3Stamped, TARGET_ANGLE, bearing_from_cdr),
+              StepPart('event', DiagnosticArray, TRIAL_OUTCOME, trial_event_from_cdr))
+
+
+# What trial rebuilding reads of each step (the conductor live, analysis from a bag).
+TRIAL_RECORD_PARTS = (StepPart('odom', Odometry, ODOM, odometry_from_cdr), STEP_PARTS[-1])
 
 
 def step_from_parts(parts):
-    """The step's (Observation, TrialEvent) from its STEP_PARTS messages, by part name."""
-    return (observation_from_messages(parts['scan'], parts['distance'], parts['angle']),
-            trial_event_from_message(parts['event']))
+    """The step's (Observation, TrialEvent) from its STEP_PARTS' values, by part name."""
+    return Observation(parts['scan'], parts['distance'], parts['angle']), parts['event']
 
 
 def trial_state_message(phase, trial, trials, movement_threshold_deg=None):
@@ -230,8 +297,14 @@ def trial_state_message(phase, trial, trials, movement_threshold_deg=None):
     return String(data=text.strip())
 
 
-def trial_state_from_message(msg):
-    return yaml.safe_load(msg.data)
+def text_from_cdr(data, topic):
+    """The text of a serialized std_msgs/String."""
+    return CdrReader(data, f'std_msgs/String on {topic}').string('data')
+
+
+def trial_state_from_cdr(data, topic=TRIAL_STATE):
+    """The conductor's state dict of a serialized /trial/state."""
+    return yaml.safe_load(text_from_cdr(data, topic))
 
 
 # --- labelled arrays ------------------------------------------------------------------
@@ -253,12 +326,27 @@ def _layout(labels):
                                  for label in labels])
 
 
-def array_from_labelled(msg, labels):
-    """The values of a labelled array, checking its labels are exactly `labels`."""
-    got = tuple(dim.label for dim in msg.layout.dim)
-    if got != tuple(labels):
-        raise ValueError(f'array labels {got} are not the expected {tuple(labels)}')
-    return np.asarray(msg.data, dtype=np.float64)
+_ARRAY_DATA = {Float32MultiArray: CdrReader.float32_sequence,
+               Float64MultiArray: CdrReader.float64_sequence}
+
+
+def labelled_array_from_cdr(data, labels, topic, message_type=Float32MultiArray):
+    """The values (float64) of a serialized labelled *MultiArray, checking that its
+    labels are exactly `labels`, one value each."""
+    what = f'std_msgs/{message_type.__name__} on {topic}'
+    reader = CdrReader(data, what)
+    got = []
+    for _ in range(reader.count('layout.dim')):
+        got.append(reader.string('layout.dim[].label'))
+        reader.skip(2, 4, 'layout.dim[].size, stride')
+    if tuple(got) != tuple(labels):
+        raise ValueError(f'{what}: array labels {tuple(got)} are not the expected '
+                         f'{tuple(labels)}')
+    reader.uint32('layout.data_offset')
+    values = _ARRAY_DATA[message_type](reader, 'data').astype(np.float64)
+    if values.size != len(labels):
+        raise ValueError(f'{what}: {values.size} values for {len(labels)} labels')
+    return values
 
 
 def reward_message(group_rewards):
@@ -266,6 +354,6 @@ def reward_message(group_rewards):
     return labelled_array(group_rewards, GROUP_NAMES, Float64MultiArray)
 
 
-def rewards_from_message(msg):
-    """The 12 group rewards of a /reward message."""
-    return array_from_labelled(msg, GROUP_NAMES)
+def rewards_from_cdr(data):
+    """The 12 group rewards of a serialized /reward message."""
+    return labelled_array_from_cdr(data, GROUP_NAMES, REWARD, Float64MultiArray)

@@ -1,29 +1,51 @@
 """The ROS wire format: conversions are exact, labelled, and lockstep matching is by stamp.
 
-No DDS here: messages are built and read back in process.
+No DDS here: messages are built, serialized by rclpy as at publish, and read back from
+their CDR bytes in process.
 """
 import math
+import struct
 
 import numpy as np
 import pytest
 import yaml
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Vector3Stamped
 from hypothesis import given, strategies as st
+from rclpy.serialization import serialize_message
+from sensor_msgs.msg import LaserScan
+from std_msgs.msg import String
 
 from sim_node.observation import Observation
+from snn_nav.cdr import CdrReader
 from snn_nav.lockstep import RewardPipeline, StepAssembler
 from snn_nav.nodes import messages as m
 from snn_nav.rewards import GROUP_NAMES
+from snn_nav.scan_sectors import reduce_scan
 
 ranges_m = st.lists(st.floats(0.0, 3.0, width=32), min_size=5, max_size=5)
 
 
+frame_ids = st.text(st.characters(codec='utf-8', exclude_characters='\x00'), max_size=12)
+
+
+def serialized(*messages):
+    return [serialize_message(msg) for msg in messages]
+
+
 @given(ranges_m, st.floats(0.0, 8.0, width=32), st.floats(-3.0, 3.0, width=32),
-       st.integers(0, 10**12))
-def test_observation_survives_its_messages_bit_for_bit(ranges, distance, bearing, stamp):
+       st.integers(0, 2**31 * 10**9 - 1), frame_ids)
+def test_observation_survives_its_serialized_messages_bit_for_bit(ranges, distance, bearing,
+                                                                  stamp, frame_id):
     obs = Observation(ranges, distance, bearing)
-    scan, dist, angle = m.observation_messages(obs, stamp)
-    assert {m.stamp_ns(msg.header.stamp) for msg in (scan, dist, angle)} == {stamp}
-    back = m.observation_from_messages(scan, dist, angle)
+    messages = m.observation_messages(obs, stamp)
+    for msg in messages:
+        msg.header.frame_id = frame_id            # any length shifts every later field
+    data = serialized(*messages, m.trial_event_message(m.TrialEvent(1, 0, 'running'), stamp))
+    assert {step_part.stamp_ns(part) for step_part, part in zip(m.STEP_PARTS, data)} == {stamp}
+    back, event = m.step_from_parts({step_part.part: step_part.read(part)
+                                     for step_part, part in zip(m.STEP_PARTS, data)})
+    assert event == m.TrialEvent(1, 0, 'running')
     assert back.ranges_m.tobytes() == obs.ranges_m.tobytes()
     assert back.target_distance_m.tobytes() == obs.target_distance_m.tobytes()
     assert back.target_bearing_rad.tobytes() == obs.target_bearing_rad.tobytes()
@@ -58,31 +80,127 @@ def test_positive_theta_turns_right_so_angular_z_is_negative():
     assert twist.linear.x == 0.15
 
 
+@given(st.lists(st.floats(allow_nan=False, width=32) | st.just(math.inf) | st.just(-math.inf),
+                min_size=1, max_size=400),
+       st.booleans(), st.floats(-math.pi, 0.0), frame_ids)
+def test_a_foreign_scan_of_any_beam_count_reads_as_its_fields_say(ranges, with_intensities,
+                                                                  angle_min, frame_id):
+    scan = LaserScan()
+    scan.header.frame_id = frame_id
+    scan.angle_min, scan.angle_increment = angle_min, 2 * math.pi / len(ranges)
+    scan.range_min, scan.range_max = 0.05, 12.0
+    scan.ranges = ranges
+    scan.intensities = [1.0] * len(ranges) if with_intensities else []
+    expected = reduce_scan(np.array(ranges, np.float32), np.float32(angle_min),
+                           np.float32(scan.angle_increment), np.float32(0.05), np.float32(12.0))
+    assert m.scan_sectors_from_cdr(serialize_message(scan)).tobytes() == expected.tobytes()
+
+
+@given(st.tuples(st.floats(-1e4, 1e4), st.floats(-1e4, 1e4)), st.floats(-30.0, 30.0),
+       frame_ids, frame_ids)
+def test_odometry_reads_back_as_pose_in_px_and_yaw_rate(position_px, theta_deg, frame_id,
+                                                        child_frame_id):
+    odom = m.odom_message((*position_px, 0.3), theta_deg, 0.15, 0.5, 7)
+    odom.header.frame_id, odom.child_frame_id = frame_id, child_frame_id
+    back = m.odometry_from_cdr(serialize_message(odom))
+    assert back.position_px == (odom.pose.pose.position.x * 100.0,
+                                odom.pose.pose.position.y * 100.0)
+    assert back.angular_z == odom.twist.twist.angular.z
+    assert m.theta_from_angular_z(back.angular_z, 0.5) == pytest.approx(theta_deg)
+
+
 def test_odometry_pose_in_metres_and_yaw_quaternion():
     odom = m.odom_message((250.0, 120.0, math.pi / 2), -10.0, 0.15, 1.0, 5)
-    assert m.position_px(odom) == pytest.approx((250.0, 120.0))
+    assert odom.pose.pose.position.x == 2.5 and odom.pose.pose.position.y == 1.2
     q = odom.pose.pose.orientation
     assert 2 * math.atan2(q.z, q.w) == pytest.approx(math.pi / 2)
     assert odom.twist.twist.angular.z == pytest.approx(math.radians(10.0))
 
 
-def test_trial_event_round_trip_and_levels():
-    event = m.TrialEvent(trial=3, step=57, outcome='collision')
-    msg = m.trial_event_message(event, 123)
-    assert m.trial_event_from_message(msg) == event
+@given(st.integers(1, 10**6), st.integers(0, 10**6), st.sampled_from(m.OUTCOMES),
+       st.integers(0, 10**12))
+def test_trial_event_round_trip_and_levels(trial, step, outcome, stamp):
+    event = m.TrialEvent(trial, step, outcome)
+    data = serialize_message(m.trial_event_message(event, stamp))
+    assert m.trial_event_from_cdr(data) == event and m.leading_stamp_ns(data) == stamp
+
+
+def test_trial_event_levels_and_foreign_events_are_checked():
+    msg = m.trial_event_message(m.TrialEvent(3, 57, 'collision'), 123)
     assert msg.status[0].level == msg.status[0].ERROR
     with pytest.raises(ValueError, match='outcome must be one of'):
         m.trial_event_message(m.TrialEvent(1, 0, 'crashed'), 0)
+    with pytest.raises(ValueError, match='/trial/outcome: no status'):
+        m.trial_event_from_cdr(serialize_message(DiagnosticArray()))
+    foreign = DiagnosticArray(status=[DiagnosticStatus(message='running', values=[
+        KeyValue(key='trial', value='2')])])
+    with pytest.raises(ValueError, match='lack integer "trial" and "step"'):
+        m.trial_event_from_cdr(serialize_message(foreign))
+    foreign.status[0].message = 'crashed'
+    with pytest.raises(ValueError, match="outcome 'crashed' is not one of"):
+        m.trial_event_from_cdr(serialize_message(foreign))
 
 
-def test_reward_message_names_every_group_and_keeps_float64():
-    values = np.arange(12) / 7.0
+@given(st.lists(st.floats(allow_nan=False), min_size=12, max_size=12))
+def test_reward_message_names_every_group_and_keeps_float64(values):
     msg = m.reward_message(values)
     assert [dim.label for dim in msg.layout.dim] == list(GROUP_NAMES)
-    assert np.array_equal(m.rewards_from_message(msg), values)
-    mislabelled = m.labelled_array(values, ('left/other',) + GROUP_NAMES[1:])
-    with pytest.raises(ValueError, match='labels'):
-        m.rewards_from_message(mislabelled)
+    assert m.rewards_from_cdr(serialize_message(msg)).tolist() == values
+
+
+def test_mislabelled_or_miscounted_arrays_are_refused():
+    values = np.arange(12) / 7.0
+    mislabelled = m.labelled_array(values, ('left/other',) + GROUP_NAMES[1:],
+                                   m.Float64MultiArray)
+    with pytest.raises(ValueError, match='Float64MultiArray on /reward: array labels'):
+        m.rewards_from_cdr(serialize_message(mislabelled))
+    short = m.reward_message(values)
+    short.data = short.data[:11]
+    with pytest.raises(ValueError, match='11 values for 12 labels'):
+        m.rewards_from_cdr(serialize_message(short))
+    rates = m.labelled_array([10.5, 3.25], ('left', 'right'))
+    assert m.labelled_array_from_cdr(serialize_message(rates), ('left', 'right'),
+                                     m.MOTOR_RATES).tolist() == [10.5, 3.25]
+
+
+def every_reader_and_its_message():
+    obs = Observation([1.0] * 5, 2.0, 0.5)
+    scan, distance, angle = m.observation_messages(obs, 10**9)
+    return [(m.scan_sectors_from_cdr, scan), (m.distance_from_cdr, distance),
+            (m.bearing_from_cdr, angle),
+            (m.trial_event_from_cdr, m.trial_event_message(m.TrialEvent(1, 2, 'running'), 5)),
+            (m.odometry_from_cdr, m.odom_message((1.0, 2.0, 0.0), 3.0, 0.15, 1.0, 5)),
+            (m.rewards_from_cdr, m.reward_message(np.arange(12.0))),
+            (lambda data: m.text_from_cdr(data, m.SCENARIO_MAP), String(data='scenario'))]
+
+
+@pytest.mark.parametrize('read,msg', every_reader_and_its_message())
+def test_a_truncated_message_is_read_right_or_refused_naming_it(read, msg):
+    data = serialize_message(msg)
+    whole = read(data)
+    for length in range(len(data)):
+        try:
+            part = read(data[:length])
+        except ValueError as error:
+            assert 'truncated' in str(error) or 'too short' in str(error), error
+        else:                                  # only trailing padding was cut
+            assert length > len(data) - 4 and np.array_equal(part, whole), length
+
+
+def test_big_endian_cdr_reads_and_other_encapsulations_are_refused():
+    # A Vector3Stamped in big-endian CDR by hand: stamp, frame_id 'ab' (length 3 with
+    # the NUL) ending at payload offset 15, padding to 16 for the float64 vector.
+    payload = struct.pack('>iI', 7, 250) + struct.pack('>I', 3) + b'ab\0' + b'\0' + \
+        struct.pack('>3d', 1.0, 2.0, -0.75)
+    data = b'\x00\x00\x00\x00' + payload
+    assert m.leading_stamp_ns(data) == 7_000_000_250
+    assert m.bearing_from_cdr(data) == np.float32(-0.75)
+    little = serialize_message(Vector3Stamped())
+    with pytest.raises(ValueError, match='Vector3Stamped on /target/angle: encapsulation '
+                                         '0x0003 is not plain CDR'):
+        m.bearing_from_cdr(b'\x00\x03' + little[2:])
+    with pytest.raises(ValueError, match='not NUL-terminated'):
+        CdrReader(b'\x00\x01\x00\x00' + struct.pack('<I', 2) + b'ab', 'x').string('s')
 
 
 def test_launcher_starts_the_first_trial_as_the_protocol_needs():
@@ -101,10 +219,11 @@ def test_launcher_starts_the_first_trial_as_the_protocol_needs():
 def test_trial_state_is_readable_yaml():
     msg = m.trial_state_message('testing', 4, 20)
     assert msg.data == '{phase: testing, trial: 4, trials: 20}'
-    assert m.trial_state_from_message(msg) == {'phase': 'testing', 'trial': 4, 'trials': 20}
+    assert m.trial_state_from_cdr(serialize_message(msg)) == \
+        {'phase': 'testing', 'trial': 4, 'trials': 20}
     msg = m.trial_state_message('learning', 3, 20, 0.1)
     assert msg.data == '{phase: learning, trial: 3, trials: 20, movement_threshold_deg: 0.1}'
-    assert m.trial_state_from_message(msg)['movement_threshold_deg'] == 0.1
+    assert m.trial_state_from_cdr(serialize_message(msg))['movement_threshold_deg'] == 0.1
 
 
 def test_period_ns_rejects_nonsense():

@@ -8,6 +8,7 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist, Vector3Stamped
 from rclpy.qos import qos_profile_sensor_data
+from rclpy.serialization import serialize_message
 from sensor_msgs.msg import LaserScan, Range
 from std_msgs.msg import Float64MultiArray, String
 
@@ -37,7 +38,8 @@ def node(python, module, *params):
 
 
 def steps_of(probe):
-    return [m.trial_event_from_message(msg) for msg in probe.received[m.TRIAL_OUTCOME]]
+    return [m.trial_event_from_cdr(serialize_message(msg))
+            for msg in probe.received[m.TRIAL_OUTCOME]]
 
 
 def stop_cleanly(processes):

@@ -81,3 +81,42 @@ def test_a_dead_node_stops_the_stack_and_is_named(ros_domain, spawn, tmp_path):
     for name, pid in pids.items():
         with pytest.raises(ProcessLookupError):
             os.kill(pid, 0)
+
+
+def test_the_clock_starts_only_once_the_controller_has_answered(ros_domain, spawn, tmp_path):
+    """Without a reward node the SNN controller cannot answer trial 1's first step, so
+    the conductor must not resume (no /trial/state, no clock) however long it waits;
+    once the reward node joins, the loop goes live and the session runs to its end."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import String, UInt32
+
+    from ros_probe import Probe
+    from snn_nav.launch import build_parser, stack_commands
+    from snn_nav.nodes import messages as m
+
+    args = build_parser().parse_args(['--method', 'S4', '--scenario', '1', '--seed', '3',
+                                      '--learn', '1', '--test', '0', '--out', str(tmp_path),
+                                      '--step-limit', '4'])
+    commands = stack_commands(args)
+    pipes = dict(stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    trials_ended = '/snn_controller/trials_ended'
+    with Probe(ros_domain) as probe:
+        probe.collect(DiagnosticArray, m.TRIAL_OUTCOME, m.STREAM_QOS)
+        probe.collect(String, m.TRIAL_STATE, m.LATCHED_QOS)
+        probe.collect(UInt32, trials_ended, m.LATCHED_QOS)
+        for name in ('sim', 'snn_controller', 'conductor'):
+            spawn(commands[name], **pipes)
+        probe.spin_until(lambda: {'sim', 'snn_controller', 'conductor'}
+                         <= set(probe.node.get_node_names()) and probe.received[m.TRIAL_OUTCOME],
+                         60, 'the sim, the controller, the conductor and step 0')
+        probe.spin_for(3.0)          # the sim's and controller's services are long up
+        assert probe.received[m.TRIAL_STATE] == [] and probe.received[trials_ended] == []
+        steps = {m.trial_event_from_cdr(serialize_message(msg)).step
+                 for msg in probe.received[m.TRIAL_OUTCOME]}
+        assert steps == {0}
+        spawn(commands['reward'], **pipes)               # the loop's last node joins
+        probe.spin_until(lambda: (tmp_path / 'result.json').exists(), 60, 'result.json')
+        assert [msg.data for msg in probe.received[trials_ended]][:1] == [0]
+        result = json.loads((tmp_path / 'result.json').read_text())
+        assert len(result['trials']) == 1 and result['trials'][0]['steps'] <= 4

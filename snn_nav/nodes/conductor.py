@@ -5,9 +5,12 @@ trials, then testing trials, each phase with its start schedule and learning fla
 The stack starts with the sim paused in trial 1 (the sim draws trial 1 at start-up,
 as the in-process world's first reset does) and with the first phase's schedule and
 learning flag set at launch; the conductor checks both, turns the sim's auto_reset
-off and resumes it. From then on, at each outcome it records the trial (from /odom
-and /trial/outcome, matched by stamp, rebuilt by `trial_rebuild` as analysis rebuilds
-a bag's), switches `learning` on the controller and `start_schedule` on the sim where
+off and, once the loop is live, resumes it: the controller's latched ~/trials_ended
+first goes out (as 0) when it has answered trial 1's first step, which proves that
+every node of the loop (the reward node too) has that step and the paused sim is
+sent its command; so session_wall_s never includes discovery. From then on, at each
+outcome it records the trial (from /odom and /trial/outcome, matched by stamp, read
+raw and rebuilt by `trial_rebuild` as analysis rebuilds a bag's), switches `learning` on the controller and `start_schedule` on the sim where
 the next trial's phase needs it, and calls the sim's reset. The phase, the trial index
 and the steering-movement threshold go out latched on /trial/state. When the last
 trial has ended and the controller has closed it (its ~/trials_ended), it writes
@@ -20,8 +23,6 @@ import sys
 import time
 from pathlib import Path
 
-from diagnostic_msgs.msg import DiagnosticArray
-from nav_msgs.msg import Odometry
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from std_msgs.msg import String, UInt32
@@ -30,7 +31,6 @@ from std_srvs.srv import Trigger
 from sim_node.scenario import load_scenario
 from snn_nav import config
 from snn_nav.experiment import movement_threshold_deg, session_phases, session_result
-from snn_nav.lockstep import StepAssembler
 from snn_nav.nodes import messages as m
 from snn_nav.nodes.runtime import BaseNode, Param, main as run_node
 from snn_nav.trial_rebuild import TrialRebuilder
@@ -81,14 +81,11 @@ class ConductorNode(BaseNode):
         self.rebuilder = TrialRebuilder(float(p['control_period_s']), self.movement_threshold_deg)
         self.controller = controller_node_name(self.method)
         self.trials = []
-        self.trials_ended = 0
+        self.trials_ended = None       # the controller's count; None until the loop is live
         self.started = False
         self.resumed_ns = None
         self.session_wall_s = 0.0      # from resuming trial 1 to the last outcome
-        self.assembler = StepAssembler(('odom', 'event'))
-        self.create_subscription(Odometry, m.ODOM, self._receiver('odom'), m.STREAM_QOS)
-        self.create_subscription(DiagnosticArray, m.TRIAL_OUTCOME, self._receiver('event'),
-                                 m.STREAM_QOS)
+        m.subscribe_steps(self, m.TRIAL_RECORD_PARTS, self.on_step, lambda part: m.STREAM_QOS)
         self.create_subscription(UInt32, f'/{self.controller}/trials_ended',
                                  self._on_trials_ended, m.LATCHED_QOS)
         self.state_pub = self.create_publisher(String, m.TRIAL_STATE, m.LATCHED_QOS)
@@ -101,8 +98,9 @@ class ConductorNode(BaseNode):
 
     # --- start-up ---------------------------------------------------------------------
     def _start_when_ready(self):
-        """Once the sim, the controller and trial 1's first step are here: check, resume."""
-        if self.started or self.rebuilder.trial is None:
+        """Once trial 1's first step is here and answered by the controller, and the
+        sim's services are up: check, resume."""
+        if self.started or self.rebuilder.trial is None or self.trials_ended is None:
             return
         if not (self.sim_params.services_are_ready() and self.reset_client.service_is_ready()
                 and self.controller_params.services_are_ready() and self.recorder_ready()):
@@ -157,14 +155,9 @@ class ConductorNode(BaseNode):
         self.finished = True
 
     # --- trials -----------------------------------------------------------------------
-    def _receiver(self, part):
-        def receive(msg):
-            for _, parts in self.assembler.add(part, msg, m.stamp_ns(msg.header.stamp)):
-                self.on_step(parts['odom'], m.trial_event_from_message(parts['event']))
-        return receive
-
-    def on_step(self, odom, event):
+    def on_step(self, stamp_ns, parts):
         """Only the plan's next trial is recorded."""
+        odom, event = parts['odom'], parts['event']
         index = len(self.trials)
         if event.trial != index + 1 or index >= len(self.plan):
             return
@@ -219,7 +212,7 @@ class ConductorNode(BaseNode):
     def _finish_when_closed(self):
         """Finish once the controller has closed (and saved) the last trial too."""
         if self.plan and len(self.trials) == len(self.plan) \
-                and self.trials_ended >= len(self.plan) and not self.finished:
+                and (self.trials_ended or 0) >= len(self.plan) and not self.finished:
             self.finish()
 
     def finish(self):

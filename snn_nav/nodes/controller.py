@@ -9,7 +9,11 @@ are ignored), the step that ends a trial gets no command and closes the trial wi
 its terminal reward. `learning` may change while running; it takes effect at the next
 trial start, so a trial is either all learning or all testing. With `checkpoint`
 set, the agent is loaded from it at start (if the file exists) and saved to it,
-atomically, at each trial end; ~/trials_ended (latched) then counts the trials.
+atomically, at each trial end. ~/trials_ended (latched) counts the trials closed; it
+first goes out, as 0, once the first step is answered: the loop is then live (the
+conductor waits for it before it resumes the paused sim and starts the clock).
+The per-step topics come in raw (serialized CDR, read by `wire`'s `*_from_cdr`):
+rclpy's conversion to message objects would cost more than the reading itself.
 """
 import os
 import sys
@@ -23,7 +27,7 @@ from sim_node.observation import PX_PER_M
 from sim_node.world import STEP_PX
 from snn_nav import config
 from snn_nav.experiment import build_learner
-from snn_nav.lockstep import RewardPipeline, StepAssembler
+from snn_nav.lockstep import RewardPipeline
 from snn_nav.nodes import messages as m
 from snn_nav.nodes.runtime import BaseNode, Param, main as run_node
 from snn_nav.rewards import MOTORS
@@ -74,22 +78,12 @@ class AgentNode(BaseNode):
         self.trial = None
         self.trial_learning = None
         self.trials_ended = 0
-        self.assembler = StepAssembler([part for part, _, _ in m.STEP_PARTS])
+        self.answered = False               # a first step has been answered
         sensor_qos = SENSOR_QOS[p['sensor_qos']]
-        for part, kind, topic in m.STEP_PARTS:
-            qos = m.STREAM_QOS if part == 'event' else sensor_qos   # events stay reliable
-            self.create_subscription(kind, topic, self._stamped(part), qos)
+        m.subscribe_steps(self, m.STEP_PARTS, self.on_step,    # events stay reliable
+                          lambda part: m.STREAM_QOS if part == 'event' else sensor_qos)
         self.cmd_pub = self.create_publisher(Twist, m.CMD_VEL, m.STREAM_QOS)
         self.trials_pub = self.create_publisher(UInt32, '~/trials_ended', m.LATCHED_QOS)
-
-    def _stamped(self, part):
-        def receive(msg):
-            self.receive(part, msg, m.stamp_ns(msg.header.stamp))
-        return receive
-
-    def receive(self, part, msg, stamp_ns=None):
-        for stamp, parts in self.assembler.add(part, msg, stamp_ns):
-            self.on_step(stamp, parts)
 
     def reward(self, obs, outcome, parts):
         """The reward of this step, for the serial `on_step` (Q-learning computes it)."""
@@ -114,11 +108,17 @@ class AgentNode(BaseNode):
     def command(self, step):
         self.cmd_pub.publish(m.twist_from_theta(step.theta_deg, self.speed_m_s, self.period_s))
         self.publish_introspection(step)
+        if not self.answered:
+            self.publish_trials_ended()
 
     def close_trial(self, reward):
         self.agent.end_trial(reward, self.trial_learning)
         self.save_checkpoint()
         self.trials_ended += 1
+        self.publish_trials_ended()
+
+    def publish_trials_ended(self):
+        self.answered = True
         self.trials_pub.publish(UInt32(data=self.trials_ended))
 
     def publish_introspection(self, step):
@@ -139,7 +139,9 @@ class SNNControllerNode(AgentNode):
     running step acts and answers /cmd_vel as soon as its sensor parts are complete and
     learns when its /reward comes; the next step waits until then, a trial's last step
     for its terminal reward. So the reward node works while the sim steps, off the
-    critical path, with the serial loop's results.
+    critical path, with the serial loop's results. /snn/motor_rates and
+    /snn/spike_counts go out only while someone subscribes (a recorder, `ros2 topic
+    echo`), so a run nobody watches does not pay for them.
     """
     EXECUTABLE = 'snn_controller_node'
     PARAMETERS = (Param('method', 'S4', 'SNN preset: S1 | S2 | S3 | S4'),) + COMMON_PARAMETERS
@@ -149,7 +151,7 @@ class SNNControllerNode(AgentNode):
         super().__init__('snn_controller')
         self.pipeline = RewardPipeline()
         self.create_subscription(Float64MultiArray, m.REWARD, self._on_reward,
-                                 m.REWARD_READER_QOS)
+                                 m.REWARD_READER_QOS, raw=True)
         self.rates_pub = self.create_publisher(Float32MultiArray, m.MOTOR_RATES, m.STREAM_QOS)
         self.spikes_pub = self.create_publisher(Float32MultiArray, m.SPIKE_COUNTS, m.STREAM_QOS)
 
@@ -164,21 +166,24 @@ class SNNControllerNode(AgentNode):
         """Do the pipeline's due work: act (and answer), learn, or close the trial."""
         for kind, *args in due:
             if kind == 'learn':
-                reward_msg, = args
+                reward_data, = args
                 if self.trial_learning:
-                    self.agent.learn(m.rewards_from_message(reward_msg))
+                    self.agent.learn(m.rewards_from_cdr(reward_data))
             elif kind == 'act':
                 (obs, event), = args
                 self.enter_trial(event)
                 self.command(self.agent.act(obs, self.trial_learning))
             else:
-                (_, event), reward_msg = args
+                (_, event), reward_data = args
                 self.enter_trial(event)
-                self.close_trial(m.rewards_from_message(reward_msg))
+                self.close_trial(m.rewards_from_cdr(reward_data))
 
     def publish_introspection(self, step):
-        self.rates_pub.publish(m.labelled_array(step.motor_rates_hz, MOTORS))
-        self.spikes_pub.publish(m.labelled_array(step.group_spike_counts, SPIKE_GROUP_NAMES))
+        if self.rates_pub.get_subscription_count():
+            self.rates_pub.publish(m.labelled_array(step.motor_rates_hz, MOTORS))
+        if self.spikes_pub.get_subscription_count():
+            self.spikes_pub.publish(m.labelled_array(step.group_spike_counts,
+                                                     SPIKE_GROUP_NAMES))
 
 
 def main(argv=None):

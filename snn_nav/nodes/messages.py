@@ -2,10 +2,12 @@
 
 Topic names and message <-> core conversions live in the core (`snn_nav.wire`, no
 rclpy) so that analysis can read bags with them; they are re-exported here next to the
-QoS profiles, which need rclpy, so a node reads all of it through one module.
+QoS profiles, which need rclpy, so a node reads all of it through one module, and
+next to `subscribe_steps`, the one way a node takes a step's stamped parts.
 """
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from snn_nav.lockstep import StepAssembler
 from snn_nav.wire import *  # noqa: F403 (the wire format, as the nodes' `m.` namespace)
 
 # Per-step streams: reliable and keep-all, so lockstep never loses a step; a
@@ -24,3 +26,21 @@ REWARD_WRITER_QOS = LATCHED_QOS
 REWARD_READER_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
                                history=HistoryPolicy.KEEP_ALL,
                                durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def subscribe_steps(node, step_parts, on_step, qos_of_part):
+    """Raw subscriptions of `node` to `step_parts` (wire.StepPart), each message read as
+    it comes and matched by stamp (lockstep.StepAssembler): on_step(stamp_ns, parts)
+    for every completed step, parts {part name: read value}. qos_of_part(part name)."""
+    assembler = StepAssembler([step_part.part for step_part in step_parts])
+
+    def receiver(step_part):
+        def receive(data):
+            for stamp_ns, parts in assembler.add(step_part.part, step_part.read(data),
+                                                 step_part.stamp_ns(data)):
+                on_step(stamp_ns, parts)
+        return receive
+
+    for step_part in step_parts:
+        node.create_subscription(step_part.message_type, step_part.topic, receiver(step_part),
+                                 qos_of_part(step_part.part), raw=True)

@@ -5,6 +5,7 @@ republished for late joiners are ignored) it publishes the 12 group rewards of
 `rewards.group_rewards`, the same call the in-process experiment makes, as a
 Float64MultiArray whose dim[i].label names data[i] (rewards.GROUP_NAMES). One message
 per stamp, in stamp order: the controller matches the n-th reward to the n-th step.
+The step topics come in raw (serialized CDR, read by `wire`'s `*_from_cdr`).
 """
 import sys
 import time
@@ -12,7 +13,6 @@ import time
 from std_msgs.msg import Float64MultiArray
 
 from snn_nav import config
-from snn_nav.lockstep import StepAssembler
 from snn_nav.nodes import messages as m
 from snn_nav.nodes.runtime import BaseNode, Param, main as run_node
 from snn_nav.rewards import group_rewards
@@ -36,18 +36,10 @@ class RewardNode(BaseNode):
                              f'got {p["method"]!r}')
         overrides = config.load_overrides(p['config']) if p['config'] else None
         self.cfg = config.method_config(p['method'], overrides)
-        self.assembler = StepAssembler([part for part, _, _ in m.STEP_PARTS])
-        for part, kind, topic in m.STEP_PARTS:
-            self.create_subscription(kind, topic, self._receiver(part), m.STREAM_QOS)
+        m.subscribe_steps(self, m.STEP_PARTS, self.publish_reward, lambda part: m.STREAM_QOS)
         self.pub = self.create_publisher(Float64MultiArray, m.REWARD, m.REWARD_WRITER_QOS)
 
-    def _receiver(self, part):
-        def receive(msg):
-            for _, parts in self.assembler.add(part, msg, m.stamp_ns(msg.header.stamp)):
-                self.publish_reward(parts)
-        return receive
-
-    def publish_reward(self, parts):
+    def publish_reward(self, stamp_ns, parts):
         obs, event = m.step_from_parts(parts)
         if self.params['added_latency_s'] > 0:
             time.sleep(self.params['added_latency_s'])

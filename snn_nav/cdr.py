@@ -1,0 +1,131 @@
+"""Reading serialized ROS 2 messages (CDR) field by field, without rclpy.
+
+What DDS delivers to a raw subscription, and what a bag stores, is one message in
+classic CDR (XCDR1, as rmw_fastrtps and rmw_cyclonedds write it): a 4-byte
+encapsulation header (0x0001 little endian, 0x0000 big endian, then two option
+bytes) and the fields in declaration order, each aligned to its own size (4 for
+float32 / uint32 / a string's or sequence's length, 8 for float64) counted from the
+start of the payload, after the header. A string is its uint32 length (with the
+NUL), its bytes and the NUL; a sequence is its uint32 count and the elements.
+
+Reading a few fields this way costs microseconds, where rclpy's conversion into a
+Python message object costs tens (an Odometry over 100 us). Every problem (a foreign
+encapsulation, a truncated buffer, a string without its NUL) is a ValueError that
+names the message being read and the field.
+"""
+import struct
+
+import numpy as np
+
+HEADER_BYTES = 4
+_BYTE_ORDERS = {b'\x00\x01': '<', b'\x00\x00': '>'}
+_STRUCTS = {order: {kind: struct.Struct(order + kind) for kind in ('B', 'I', 'iI')}
+            for order in _BYTE_ORDERS.values()}
+
+
+class CdrReader:
+    """A cursor over one serialized message; each read takes the next field(s).
+
+    what: the message being read, e.g. 'sensor_msgs/LaserScan on /ultrasonic', for
+    errors; `field` arguments name what is read, for errors too. Readers that need a
+    field deep inside skip the ones before it.
+    """
+    __slots__ = ('data', 'what', 'offset', '_order', '_structs')
+
+    def __init__(self, data, what):
+        self.data, self.what = data, what
+        if len(data) < HEADER_BYTES:
+            raise ValueError(f'{what}: {len(data)} bytes, too short for a CDR header')
+        self._order = _BYTE_ORDERS.get(bytes(data[:2]))
+        if self._order is None:
+            raise ValueError(f'{what}: encapsulation 0x{bytes(data[:2]).hex()} is not plain '
+                             'CDR (0x0001 little endian or 0x0000 big endian)')
+        self._structs = _STRUCTS[self._order]
+        self.offset = HEADER_BYTES
+
+    def _take(self, size, alignment, field):
+        """The offset of the next `size` bytes aligned to `alignment`; moves past them."""
+        start = self.offset + (HEADER_BYTES - self.offset) % alignment
+        end = start + size
+        if end > len(self.data):
+            raise ValueError(f'{self.what}: truncated: {field} needs bytes {start}..{end}, '
+                             f'the message has {len(self.data)}')
+        self.offset = end
+        return start
+
+    def _unpack(self, layout, alignment, field):
+        return layout.unpack_from(self.data, self._take(layout.size, alignment, field))
+
+    def uint8(self, field):
+        return self._unpack(self._structs['B'], 1, field)[0]
+
+    def uint32(self, field):
+        return self._unpack(self._structs['I'], 4, field)[0]
+
+    def float32s(self, count, field):
+        """`count` consecutive float32 fields, as Python floats (exactly the float32s)."""
+        start = self._take(4 * count, 4, field)
+        return struct.unpack_from(f'{self._order}{count}f', self.data, start)
+
+    def float64s(self, count, field):
+        """`count` consecutive float64 fields (a Point, a Quaternion, a fixed array)."""
+        start = self._take(8 * count, 8, field)
+        return struct.unpack_from(f'{self._order}{count}d', self.data, start)
+
+    def skip(self, count, size, field):
+        """Pass over `count` fields of `size` bytes (aligned to it) that are not needed."""
+        self._take(count * size, size, field)
+
+    def time_ns(self, field='stamp'):
+        """A builtin_interfaces/Time (int32 sec, uint32 nanosec) in nanoseconds."""
+        sec, nanosec = self._unpack(self._structs['iI'], 4, field)
+        return sec * 1_000_000_000 + nanosec
+
+    def string(self, field):
+        """A string: its length counts the NUL, which must be there."""
+        length = self.uint32(field)
+        if length == 0:
+            return ''
+        start = self.offset
+        end = start + length
+        if end > len(self.data):
+            self._take(length, 1, field)           # raises: truncated
+        self.offset = end
+        if self.data[end - 1] != 0:
+            raise ValueError(f'{self.what}: {field} is not NUL-terminated')
+        try:
+            return str(self.data[start:end - 1], 'utf-8')
+        except UnicodeDecodeError as error:
+            raise ValueError(f'{self.what}: {field} is not UTF-8 ({error.reason})') from None
+
+    def header(self):
+        """A std_msgs/Header: (stamp_ns, frame_id)."""
+        return self.time_ns('header.stamp'), self.string('header.frame_id')
+
+    def count(self, field):
+        """The element count of a sequence."""
+        return self.uint32(field)
+
+    def skip_sequence(self, size, field):
+        """Pass over a sequence of `size`-byte elements."""
+        count = self.count(field)
+        self._take(count * size, size if count else 1, field)
+
+    def _array(self, kind, field):
+        count = self.count(field)
+        size = np.dtype(kind).itemsize
+        start = self._take(size * count, size if count else 1, field)
+        dtype = np.dtype(kind).newbyteorder(self._order)
+        return np.frombuffer(self.data, dtype, count, start).astype(kind)
+
+    def float32_sequence(self, field):
+        """A float32[] as a native float32 array (a copy: the buffer may be reused)."""
+        return self._array(np.float32, field)
+
+    def float64_sequence(self, field):
+        return self._array(np.float64, field)
+
+
+def leading_stamp_ns(data, what='CDR message'):
+    """The stamp a message begins with (a Header's, or a builtin Time), in nanoseconds."""
+    return CdrReader(data, what).time_ns()
