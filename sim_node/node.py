@@ -88,7 +88,7 @@ class SimNode(BaseNode):
             (m.TRIAL_OUTCOME, DiagnosticArray))}
         self.clock_pub = self.create_publisher(Clock, m.CLOCK, m.STREAM_QOS)
         map_pub = self.create_publisher(String, m.SCENARIO_MAP, m.LATCHED_QOS)
-        map_pub.publish(String(data=Path(self.scenario.source).read_text()))
+        map_pub.publish(m.text_cdr(Path(self.scenario.source).read_text()))
         self.create_subscription(Twist, m.CMD_VEL, self._on_command, m.STREAM_QOS)
         self.create_service(Trigger, m.RESET_SERVICE, self._on_reset)
         self.add_on_set_parameters_callback(self._validate_parameters)
@@ -142,20 +142,19 @@ class SimNode(BaseNode):
     def publish_step(self, obs, outcome, theta_deg):
         self.step_index += 1
         stamp_ns = self.step_index * self.period_ns
-        scan, distance, angle = m.observation_messages(obs, stamp_ns)
-        event = m.trial_event_message(m.TrialEvent(self.trial, self.world.steps,
-                                                   outcome.value), stamp_ns)
+        scan, distance, angle = m.observation_cdr(obs, stamp_ns)
+        event = m.trial_event_cdr(m.TrialEvent(self.trial, self.world.steps, outcome.value),
+                                  stamp_ns)
         self.awaiting_command = outcome is Outcome.RUNNING
         # What the controller and reward node wait for goes out first; the rest is built
         # while they work.
         self._current = ((m.TRIAL_OUTCOME, event), (m.TARGET_DISTANCE, distance),
                          (m.TARGET_ANGLE, angle), (m.ULTRASONIC, scan))
         self._publish_current()
-        odom = m.odom_message(self.world.pose, theta_deg, self.speed_m_s, self.period_s,
-                              stamp_ns)
+        odom = m.odom_cdr(self.world.pose, theta_deg, self.speed_m_s, self.period_s, stamp_ns)
         self.pub[m.ODOM].publish(odom)
         self._current += ((m.ODOM, odom),)
-        self.clock_pub.publish(Clock(clock=m.time_msg(stamp_ns)))
+        self.clock_pub.publish(m.clock_cdr(stamp_ns))
 
     def _publish_current(self):
         for topic, msg in self._current:

@@ -1,4 +1,4 @@
-"""Reading serialized ROS 2 messages (CDR) field by field, without rclpy.
+"""Reading and writing serialized ROS 2 messages (CDR) field by field, without rclpy.
 
 What DDS delivers to a raw subscription, and what a bag stores, is one message in
 classic CDR (XCDR1, as rmw_fastrtps and rmw_cyclonedds write it): a 4-byte
@@ -9,9 +9,11 @@ start of the payload, after the header. A string is its uint32 length (with the
 NUL), its bytes and the NUL; a sequence is its uint32 count and the elements.
 
 Reading a few fields this way costs microseconds, where rclpy's conversion into a
-Python message object costs tens (an Odometry over 100 us). Every problem (a foreign
-encapsulation, a truncated buffer, a string without its NUL) is a ValueError that
-names the message being read and the field.
+Python message object costs tens (an Odometry over 100 us); writing a message is the
+same, and rclpy publishes the bytes as they are (`Publisher.publish(bytes)`). Every
+problem in reading (a foreign encapsulation, a truncated buffer, a string without
+its NUL) is a ValueError that names the message being read and the field. Writing
+is little endian, as rmw_fastrtps writes on every machine ROS 2 runs on.
 """
 import struct
 
@@ -19,6 +21,8 @@ import numpy as np
 
 HEADER_BYTES = 4
 _BYTE_ORDERS = {b'\x00\x01': '<', b'\x00\x00': '>'}
+_LITTLE_ENDIAN_HEADER = b'\x00\x01\x00\x00'
+_NS_PER_S = 1_000_000_000
 _STRUCTS = {order: {kind: struct.Struct(order + kind) for kind in ('B', 'I', 'iI')}
             for order in _BYTE_ORDERS.values()}
 
@@ -124,6 +128,77 @@ class CdrReader:
 
     def float64_sequence(self, field):
         return self._array(np.float64, field)
+
+
+class CdrWriter:
+    """Builds one little-endian message; each call appends the next field(s), aligned."""
+    __slots__ = ('buffer',)
+
+    def __init__(self):
+        self.buffer = bytearray(_LITTLE_ENDIAN_HEADER)
+
+    def _align(self, alignment):
+        padding = (HEADER_BYTES - len(self.buffer)) % alignment
+        if padding:
+            self.buffer += bytes(padding)
+
+    def uint8(self, value):
+        self.buffer.append(value)
+        return self
+
+    def uint32(self, value):
+        self._align(4)
+        self.buffer += _STRUCTS['<']['I'].pack(value)
+        return self
+
+    def time(self, stamp_ns):
+        """A builtin_interfaces/Time (int32 sec, uint32 nanosec) of a stamp in ns."""
+        self._align(4)
+        self.buffer += _STRUCTS['<']['iI'].pack(*divmod(int(stamp_ns), _NS_PER_S))
+        return self
+
+    def string(self, text):
+        encoded = text.encode('utf-8')
+        self.uint32(len(encoded) + 1)
+        self.buffer += encoded + b'\x00'
+        return self
+
+    def header(self, stamp_ns, frame_id):
+        """A std_msgs/Header."""
+        return self.time(stamp_ns).string(frame_id)
+
+    def float32s(self, *values):
+        self._align(4)
+        self.buffer += struct.pack(f'<{len(values)}f', *values)
+        return self
+
+    def float64s(self, *values):
+        self._align(8)
+        self.buffer += struct.pack(f'<{len(values)}d', *values)
+        return self
+
+    def zeros(self, count, size):
+        """`count` fields of `size` bytes left at zero (a covariance nobody estimates)."""
+        self._align(size)
+        self.buffer += bytes(count * size)
+        return self
+
+    def _array(self, values, kind):
+        values = np.ascontiguousarray(values, dtype=np.dtype(kind).newbyteorder('<'))
+        self.uint32(values.size)
+        if values.size:
+            self._align(values.itemsize)
+            self.buffer += values.tobytes()
+        return self
+
+    def float32_sequence(self, values):
+        return self._array(values, np.float32)
+
+    def float64_sequence(self, values):
+        return self._array(values, np.float64)
+
+    def bytes(self):
+        return bytes(self.buffer)
 
 
 def leading_stamp_ns(data, what='CDR message'):

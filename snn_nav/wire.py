@@ -2,33 +2,31 @@
 
 Every node builds and reads messages only through this module (re-exported with the
 QoS profiles by `snn_nav.nodes.messages`), and analysis reads bags through it, so the
-wire format (SI units, REP 103 signs, float32 readings) is written once. Builders
-make message objects (rclpy serializes them at publish); readers (`*_from_cdr`) take
-the serialized CDR bytes, which is what a raw subscription delivers and what a bag
-stores, and read only the fields the core needs (`cdr`): microseconds, where
-rclpy's conversion to message objects costs tens. Only the generated message
-classes are imported, which load no rclpy. An Observation rebuilt from the three
+wire format (SI units, REP 103 signs, float32 readings) is written once. Messages
+are handled as serialized CDR bytes both ways (`cdr`): builders (`*_cdr`) write
+them and rclpy publishes the bytes as they are; readers (`*_from_cdr`) take what a
+raw subscription delivers, or what a bag stores, and read only the fields the core
+needs. Either way costs microseconds, where rclpy's conversion from or to message
+objects costs tens. Only the generated message classes are imported (for their
+types and constants), which load no rclpy. An Observation rebuilt from the three
 sensor messages is bit-identical to the one the world produced, which is what makes
 a ROS run and an in-process run follow the same trajectory.
 """
-import array
 import functools
 import math
 from typing import NamedTuple
 
 import numpy as np
 import yaml
-from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Twist, Vector3Stamped
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import LaserScan, Range
-from std_msgs.msg import (Float32MultiArray, Float64MultiArray, MultiArrayDimension,
-                             MultiArrayLayout, String)
+from std_msgs.msg import Float32MultiArray, Float64MultiArray
 
 from sim_node.observation import (PX_PER_M, TARGET_RANGE_PX, ULTRASONIC_BEARINGS_DEG,
                                   ULTRASONIC_RANGE_PX, Observation)
-from snn_nav.cdr import CdrReader, leading_stamp_ns
+from snn_nav.cdr import CdrReader, CdrWriter, leading_stamp_ns
 from snn_nav.rewards import GROUP_NAMES, OUTCOMES
 from snn_nav.scan_sectors import reduce_scan
 
@@ -51,15 +49,21 @@ ODOM_FRAME = 'odom'
 BASE_FRAME = 'base_link'
 
 _BEAM_STEP_RAD = math.radians(ULTRASONIC_BEARINGS_DEG[1] - ULTRASONIC_BEARINGS_DEG[0])
+_SCAN_SPAN_RAD = (math.radians(ULTRASONIC_BEARINGS_DEG[0]),
+                  math.radians(ULTRASONIC_BEARINGS_DEG[-1]))
+_COVARIANCE_VALUES = 36           # a 6 x 6 covariance, row major; left at 0 (unknown)
 ULTRASONIC_RANGE_M = np.float32(ULTRASONIC_RANGE_PX / PX_PER_M)
 TARGET_RANGE_M = TARGET_RANGE_PX / PX_PER_M
-OUTCOME_LEVELS = {'running': DiagnosticStatus.OK, 'arrival': DiagnosticStatus.OK,
-                  'timeout': DiagnosticStatus.WARN, 'collision': DiagnosticStatus.ERROR}
+# DiagnosticStatus levels are `byte` fields (bytes in Python): kept as the octet written.
+OUTCOME_LEVELS = {outcome: level[0] for outcome, level in (
+    ('running', DiagnosticStatus.OK), ('arrival', DiagnosticStatus.OK),
+    ('timeout', DiagnosticStatus.WARN), ('collision', DiagnosticStatus.ERROR))}
 
 
 # --- time -----------------------------------------------------------------------------
-def time_msg(stamp_ns):
-    return Time(sec=int(stamp_ns // 1_000_000_000), nanosec=int(stamp_ns % 1_000_000_000))
+def clock_cdr(stamp_ns_):
+    """A rosgraph_msgs/Clock at stamp_ns_."""
+    return CdrWriter().time(stamp_ns_).bytes()
 
 
 def period_ns(period_s):
@@ -70,49 +74,32 @@ def period_ns(period_s):
 
 
 # --- observation ----------------------------------------------------------------------
-def scan_message(ranges_m, stamp_ns_):
+def scan_cdr(ranges_m, stamp_ns_):
     """The 5-beam LaserScan, right to left; no echo within 3 m is +inf (REP 117)."""
     ranges = np.asarray(ranges_m, dtype=np.float32)
-    msg = LaserScan()
-    msg.header.stamp = time_msg(stamp_ns_)
-    msg.header.frame_id = BASE_FRAME
-    msg.angle_min = math.radians(ULTRASONIC_BEARINGS_DEG[0])
-    msg.angle_max = math.radians(ULTRASONIC_BEARINGS_DEG[-1])
-    msg.angle_increment = _BEAM_STEP_RAD
-    msg.range_min = 0.0
-    msg.range_max = float(ULTRASONIC_RANGE_M)
     no_echo_as_inf = np.where(ranges < ULTRASONIC_RANGE_M, ranges, np.float32(np.inf))
-    msg.ranges = array.array('f', no_echo_as_inf.astype(np.float32).tobytes())
-    return msg
+    # angle_min, angle_max, angle_increment, time_increment, scan_time, range_min, range_max
+    return (CdrWriter().header(stamp_ns_, BASE_FRAME)
+            .float32s(*_SCAN_SPAN_RAD, _BEAM_STEP_RAD, 0.0, 0.0, 0.0, float(ULTRASONIC_RANGE_M))
+            .float32_sequence(no_echo_as_inf).float32_sequence(()).bytes())
 
 
-def distance_message(distance_m, stamp_ns_):
+def distance_cdr(distance_m, stamp_ns_):
     """Distance to the target, a Range of an omnidirectional sensor (0..8 m)."""
-    msg = Range()
-    msg.header.stamp = time_msg(stamp_ns_)
-    msg.header.frame_id = BASE_FRAME
-    msg.radiation_type = Range.ULTRASOUND
-    msg.field_of_view = 2.0 * math.pi
-    msg.min_range = 0.0
-    msg.max_range = TARGET_RANGE_M
-    msg.range = float(distance_m)
-    return msg
+    # radiation_type; field_of_view, min_range, max_range, range, variance (0: unknown)
+    return (CdrWriter().header(stamp_ns_, BASE_FRAME).uint8(Range.ULTRASOUND)
+            .float32s(2.0 * math.pi, 0.0, TARGET_RANGE_M, float(distance_m), 0.0).bytes())
 
 
-def angle_message(bearing_rad, stamp_ns_):
+def angle_cdr(bearing_rad, stamp_ns_):
     """Bearing of the target as a rotation vector about +z (counter-clockwise positive)."""
-    msg = Vector3Stamped()
-    msg.header.stamp = time_msg(stamp_ns_)
-    msg.header.frame_id = BASE_FRAME
-    msg.vector.z = float(bearing_rad)
-    return msg
+    return CdrWriter().header(stamp_ns_, BASE_FRAME).float64s(0.0, 0.0, float(bearing_rad)).bytes()
 
 
-def observation_messages(obs, stamp_ns_):
+def observation_cdr(obs, stamp_ns_):
     """(LaserScan, Range, Vector3Stamped) carrying `obs`, all stamped stamp_ns_."""
-    return (scan_message(obs.ranges_m, stamp_ns_),
-            distance_message(obs.target_distance_m, stamp_ns_),
-            angle_message(obs.target_bearing_rad, stamp_ns_))
+    return (scan_cdr(obs.ranges_m, stamp_ns_), distance_cdr(obs.target_distance_m, stamp_ns_),
+            angle_cdr(obs.target_bearing_rad, stamp_ns_))
 
 
 def scan_sectors_from_cdr(data, topic=ULTRASONIC):
@@ -149,11 +136,10 @@ def angular_z_from_theta(theta_deg, period_s):
     return -math.radians(theta_deg) / period_s
 
 
-def twist_from_theta(theta_deg, speed_m_s, period_s):
-    msg = Twist()
-    msg.linear.x = float(speed_m_s)
-    msg.angular.z = angular_z_from_theta(float(theta_deg), period_s)
-    return msg
+def twist_cdr(theta_deg, speed_m_s, period_s):
+    """The geometry_msgs/Twist of one control step: forward speed and yaw rate."""
+    angular_z = angular_z_from_theta(float(theta_deg), period_s)
+    return CdrWriter().float64s(float(speed_m_s), 0.0, 0.0, 0.0, 0.0, angular_z).bytes()
 
 
 def theta_from_angular_z(angular_z, period_s):
@@ -177,20 +163,17 @@ def theta_from_angular_z(angular_z, period_s):
     return min(exact, key=lambda theta: len(repr(theta))) if exact else estimate
 
 
-def odom_message(pose_px, theta_deg, speed_m_s, period_s, stamp_ns_):
+def odom_cdr(pose_px, theta_deg, speed_m_s, period_s, stamp_ns_):
     """Pose in metres (odom frame = scenario frame) and the motion that led to it."""
     x_px, y_px, heading_rad = pose_px
-    msg = Odometry()
-    msg.header.stamp = time_msg(stamp_ns_)
-    msg.header.frame_id = ODOM_FRAME
-    msg.child_frame_id = BASE_FRAME
-    msg.pose.pose.position.x = x_px / PX_PER_M
-    msg.pose.pose.position.y = y_px / PX_PER_M
-    msg.pose.pose.orientation.z = math.sin(heading_rad / 2.0)
-    msg.pose.pose.orientation.w = math.cos(heading_rad / 2.0)
-    msg.twist.twist.linear.x = float(speed_m_s)
-    msg.twist.twist.angular.z = angular_z_from_theta(float(theta_deg), period_s)
-    return msg
+    half_rad = heading_rad / 2.0
+    angular_z = angular_z_from_theta(float(theta_deg), period_s)
+    return (CdrWriter().header(stamp_ns_, ODOM_FRAME).string(BASE_FRAME)
+            .float64s(x_px / PX_PER_M, y_px / PX_PER_M, 0.0,                 # position
+                      0.0, 0.0, math.sin(half_rad), math.cos(half_rad))     # orientation
+            .zeros(_COVARIANCE_VALUES, 8)
+            .float64s(float(speed_m_s), 0.0, 0.0, 0.0, 0.0, angular_z)      # twist
+            .zeros(_COVARIANCE_VALUES, 8).bytes())
 
 
 class OdomReading(NamedTuple):
@@ -219,18 +202,15 @@ class TrialEvent(NamedTuple):
     outcome: str
 
 
-def trial_event_message(event, stamp_ns_):
+def trial_event_cdr(event, stamp_ns_):
     """A stamped diagnostic status: message = outcome, values trial and step."""
     if event.outcome not in OUTCOMES:
         raise ValueError(f'outcome must be one of {OUTCOMES}, got {event.outcome!r}')
-    msg = DiagnosticArray()
-    msg.header.stamp = time_msg(stamp_ns_)
-    msg.status = [DiagnosticStatus(
-        level=OUTCOME_LEVELS[event.outcome], name='trial', message=event.outcome,
-        hardware_id=SIM_NODE,
-        values=[KeyValue(key='trial', value=str(event.trial)),
-                KeyValue(key='step', value=str(event.step))])]
-    return msg
+    writer = CdrWriter().header(stamp_ns_, '').uint32(1)                    # one status
+    writer.uint8(OUTCOME_LEVELS[event.outcome]).string('trial').string(event.outcome)
+    writer.string(SIM_NODE).uint32(2)                                       # two values
+    writer.string('trial').string(str(event.trial)).string('step').string(str(event.step))
+    return writer.bytes()
 
 
 def trial_event_from_cdr(data, topic=TRIAL_OUTCOME):
@@ -284,7 +264,7 @@ def step_from_parts(parts):
     return Observation(parts['scan'], parts['distance'], parts['angle']), parts['event']
 
 
-def trial_state_message(phase, trial, trials, movement_threshold_deg=None):
+def trial_state_cdr(phase, trial, trials, movement_threshold_deg=None):
     """The conductor's latched state, e.g. '{phase: learning, trial: 3, trials: 20,
     movement_threshold_deg: 1.0}': what a bag needs to count N_mv as the run did.
 
@@ -294,7 +274,12 @@ def trial_state_message(phase, trial, trials, movement_threshold_deg=None):
     if movement_threshold_deg is not None:
         state['movement_threshold_deg'] = float(movement_threshold_deg)
     text = yaml.safe_dump(state, default_flow_style=True, sort_keys=False, width=math.inf)
-    return String(data=text.strip())
+    return text_cdr(text.strip())
+
+
+def text_cdr(text):
+    """A std_msgs/String."""
+    return CdrWriter().string(text).bytes()
 
 
 def text_from_cdr(data, topic):
@@ -308,24 +293,28 @@ def trial_state_from_cdr(data, topic=TRIAL_STATE):
 
 
 # --- labelled arrays ------------------------------------------------------------------
-def labelled_array(values, labels, message_type=Float32MultiArray):
+def labelled_array_cdr(values, labels, message_type=Float32MultiArray):
     """A *MultiArray whose dim[i].label names data[i] (echo it and read it)."""
     values = np.asarray(values, dtype=np.float64).ravel()
     if values.size != len(labels):
         raise ValueError(f'{values.size} values for {len(labels)} labels {list(labels)}')
-    msg = message_type()
-    msg.layout = _layout(tuple(labels))
-    msg.data = values.tolist()
-    return msg
+    writer = CdrWriter()
+    writer.buffer += _layout_cdr(tuple(labels))
+    return _ARRAY_WRITE[message_type](writer, values).bytes()
 
 
 @functools.lru_cache(maxsize=16)
-def _layout(labels):
-    """One layout per label set (built once: messages are serialized at publish)."""
-    return MultiArrayLayout(dim=[MultiArrayDimension(label=label, size=1, stride=1)
-                                 for label in labels])
+def _layout_cdr(labels):
+    """The layout's bytes after the CDR header (dim: label, size 1, stride 1 each;
+    data_offset 0), written once per label set; it ends 4-aligned, as data needs."""
+    writer = CdrWriter().uint32(len(labels))
+    for label in labels:
+        writer.string(label).uint32(1).uint32(1)
+    return writer.uint32(0).bytes()[4:]
 
 
+_ARRAY_WRITE = {Float32MultiArray: CdrWriter.float32_sequence,
+                Float64MultiArray: CdrWriter.float64_sequence}
 _ARRAY_DATA = {Float32MultiArray: CdrReader.float32_sequence,
                Float64MultiArray: CdrReader.float64_sequence}
 
@@ -349,9 +338,9 @@ def labelled_array_from_cdr(data, labels, topic, message_type=Float32MultiArray)
     return values
 
 
-def reward_message(group_rewards):
+def reward_cdr(group_rewards):
     """Float64, not Float32: the SNN learns from exactly the reward the core computed."""
-    return labelled_array(group_rewards, GROUP_NAMES, Float64MultiArray)
+    return labelled_array_cdr(group_rewards, GROUP_NAMES, Float64MultiArray)
 
 
 def rewards_from_cdr(data):

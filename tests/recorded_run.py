@@ -10,10 +10,6 @@ has 1 steering movement, trial 2 has 2.
 """
 from importlib import resources
 
-from rclpy.serialization import serialize_message
-from rosgraph_msgs.msg import Clock
-from std_msgs.msg import String
-
 from snn_nav.bag_writer import BagWriter, offered_qos
 from snn_nav.message_time import MessageClock
 from snn_nav.nodes import messages as m
@@ -63,27 +59,26 @@ def write_run_bag(path, with_clock=False, movement_threshold_deg=1.0):
         if with_clock:
             bag.add_topic(m.CLOCK, CLOCK_TYPE, [offered_qos()])
 
-        def write(topic, msg):
-            data = serialize_message(msg)
+        def write(topic, data):
             bag.write(topic, data, clock.time_ns(bag.topics[topic], data))
 
         text = (resources.files('sim_node') / 'scenarios' / 'scenario1.yaml').read_text()
-        write(m.SCENARIO_MAP, String(data=text))
+        write(m.SCENARIO_MAP, m.text_cdr(text))
         stamp_index = 0
         for trial, (phase, steps, republished) in enumerate(TRIALS, start=1):
-            write(m.TRIAL_STATE, m.trial_state_message(phase, trial, len(TRIALS),
-                                                       movement_threshold_deg))
+            write(m.TRIAL_STATE, m.trial_state_cdr(phase, trial, len(TRIALS),
+                                                   movement_threshold_deg))
             for step, (theta_deg, outcome) in enumerate(steps):
                 stamp_ns = stamp_index * m.period_ns(PERIOD_S)
                 pose = (START_PX[0] + 15.0 * step, START_PX[1], 0.0)
-                odom = m.odom_message(pose, theta_deg, SPEED_M_S, PERIOD_S, stamp_ns)
-                event = m.trial_event_message(m.TrialEvent(trial, step, outcome), stamp_ns)
+                odom = m.odom_cdr(pose, theta_deg, SPEED_M_S, PERIOD_S, stamp_ns)
+                event = m.trial_event_cdr(m.TrialEvent(trial, step, outcome), stamp_ns)
                 for _ in range(1 + republished.count(step)):
                     if with_clock:
-                        write(m.CLOCK, Clock(clock=m.time_msg(stamp_ns)))
+                        write(m.CLOCK, m.clock_cdr(stamp_ns))
                     write(m.ODOM, odom)
                     write(m.TRIAL_OUTCOME, event)
-                write(m.REWARD, m.reward_message(reward_of(stamp_index)))
-                write(m.MOTOR_RATES, m.labelled_array([10.0 + stamp_index, 20.0], MOTORS))
+                write(m.REWARD, m.reward_cdr(reward_of(stamp_index)))
+                write(m.MOTOR_RATES, m.labelled_array_cdr([10.0 + stamp_index, 20.0], MOTORS))
                 stamp_index += 1
         return bag.message_count

@@ -1,7 +1,8 @@
 """The ROS wire format: conversions are exact, labelled, and lockstep matching is by stamp.
 
-No DDS here: messages are built, serialized by rclpy as at publish, and read back from
-their CDR bytes in process.
+No DDS here: messages are built as CDR bytes, as they are published, and read back in
+process; rclpy's own (de)serializer checks both directions: it reads what the builders
+write as the fields they mean, and the readers read what it writes, with any frame id.
 """
 import math
 import struct
@@ -10,11 +11,13 @@ import numpy as np
 import pytest
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Vector3Stamped
+from geometry_msgs.msg import Twist, Vector3Stamped
 from hypothesis import given, strategies as st
-from rclpy.serialization import serialize_message
-from sensor_msgs.msg import LaserScan
-from std_msgs.msg import String
+from nav_msgs.msg import Odometry
+from rclpy.serialization import deserialize_message, serialize_message
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import LaserScan, Range
+from std_msgs.msg import Float32MultiArray, Float64MultiArray, String
 
 from sim_node.observation import Observation
 from snn_nav.cdr import CdrReader
@@ -29,8 +32,16 @@ ranges_m = st.lists(st.floats(0.0, 3.0, width=32), min_size=5, max_size=5)
 frame_ids = st.text(st.characters(codec='utf-8', exclude_characters='\x00'), max_size=12)
 
 
-def serialized(*messages):
-    return [serialize_message(msg) for msg in messages]
+def decoded(data, message_type):
+    """What rclpy reads in serialized bytes: a message object."""
+    return deserialize_message(data, message_type)
+
+
+def reframed(data, message_type, frame_id):
+    """The same message with another frame id, serialized by rclpy (a foreign writer)."""
+    msg = decoded(data, message_type)
+    msg.header.frame_id = frame_id                # any length shifts every later field
+    return serialize_message(msg)
 
 
 @given(ranges_m, st.floats(0.0, 8.0, width=32), st.floats(-3.0, 3.0, width=32),
@@ -38,10 +49,15 @@ def serialized(*messages):
 def test_observation_survives_its_serialized_messages_bit_for_bit(ranges, distance, bearing,
                                                                   stamp, frame_id):
     obs = Observation(ranges, distance, bearing)
-    messages = m.observation_messages(obs, stamp)
-    for msg in messages:
-        msg.header.frame_id = frame_id            # any length shifts every later field
-    data = serialized(*messages, m.trial_event_message(m.TrialEvent(1, 0, 'running'), stamp))
+    ours = (*m.observation_cdr(obs, stamp), m.trial_event_cdr(m.TrialEvent(1, 0, 'running'),
+                                                             stamp))
+    foreign = [reframed(part, step_part.message_type, frame_id)
+               for step_part, part in zip(m.STEP_PARTS, ours)]
+    for data in (ours, foreign):
+        assert_reads_back(data, obs, stamp)
+
+
+def assert_reads_back(data, obs, stamp):
     assert {step_part.stamp_ns(part) for step_part, part in zip(m.STEP_PARTS, data)} == {stamp}
     back, event = m.step_from_parts({step_part.part: step_part.read(part)
                                      for step_part, part in zip(m.STEP_PARTS, data)})
@@ -52,18 +68,34 @@ def test_observation_survives_its_serialized_messages_bit_for_bit(ranges, distan
 
 
 def test_scan_layout_is_rep103_and_no_echo_is_inf():
-    scan = m.scan_message([0.5, 3.0, 1.0, 2.999, 3.0], 0)
-    assert (scan.angle_min, scan.angle_max) == (-math.pi / 2, math.pi / 2)
+    scan = decoded(m.scan_cdr([0.5, 3.0, 1.0, 2.999, 3.0], 0), LaserScan)
+    assert (scan.angle_min, scan.angle_max) == pytest.approx((-math.pi / 2, math.pi / 2))
     assert scan.angle_min + 4 * scan.angle_increment == pytest.approx(scan.angle_max)
-    assert scan.range_max == 3.0
+    assert scan.range_max == 3.0 and scan.header.frame_id == 'base_link'
+    assert list(scan.intensities) == []
     assert scan.ranges[0] == np.float32(0.5) and math.isinf(scan.ranges[1])
     assert math.isinf(scan.ranges[4]) and scan.ranges[3] == np.float32(2.999)
+
+
+def test_rclpy_reads_the_range_angle_and_clock_builders_as_their_fields_say():
+    stamp = 12_345_678_901
+    distance = decoded(m.distance_cdr(3.25, stamp), Range)
+    assert (distance.header.stamp.sec, distance.header.stamp.nanosec) == (12, 345_678_901)
+    assert (distance.header.frame_id, distance.radiation_type) == ('base_link', Range.ULTRASOUND)
+    assert (distance.min_range, distance.max_range, distance.range, distance.variance) == \
+        (0.0, 8.0, 3.25, 0.0)
+    assert distance.field_of_view == pytest.approx(2 * math.pi)
+    angle = decoded(m.angle_cdr(-0.7, stamp), Vector3Stamped)
+    assert (angle.vector.x, angle.vector.y, angle.vector.z) == (0.0, 0.0, -0.7)
+    clock = decoded(m.clock_cdr(stamp), Clock).clock
+    assert (clock.sec, clock.nanosec) == (12, 345_678_901)
+    assert decoded(m.text_cdr('héllo'), String).data == 'héllo'
 
 
 @given(st.integers(-180_000_000, 180_000_000).map(lambda i: i / 1e6),
        st.sampled_from([1.0, 0.5, 0.1, 0.3, 2.0]))
 def test_theta_of_up_to_15_digits_survives_twist_exactly(theta_deg, period_s):
-    twist = m.twist_from_theta(theta_deg, 0.15, period_s)
+    twist = decoded(m.twist_cdr(theta_deg, 0.15, period_s), Twist)
     assert m.theta_from_angular_z(twist.angular.z, period_s) == theta_deg
 
 
@@ -75,7 +107,7 @@ def test_any_theta_survives_twist_within_an_ulp(theta_deg, period_s):
 
 
 def test_positive_theta_turns_right_so_angular_z_is_negative():
-    twist = m.twist_from_theta(30.0, 0.15, 1.0)
+    twist = decoded(m.twist_cdr(30.0, 0.15, 1.0), Twist)
     assert twist.angular.z == pytest.approx(-math.radians(30.0))
     assert twist.linear.x == 0.15
 
@@ -100,7 +132,7 @@ def test_a_foreign_scan_of_any_beam_count_reads_as_its_fields_say(ranges, with_i
        frame_ids, frame_ids)
 def test_odometry_reads_back_as_pose_in_px_and_yaw_rate(position_px, theta_deg, frame_id,
                                                         child_frame_id):
-    odom = m.odom_message((*position_px, 0.3), theta_deg, 0.15, 0.5, 7)
+    odom = decoded(m.odom_cdr((*position_px, 0.3), theta_deg, 0.15, 0.5, 7), Odometry)
     odom.header.frame_id, odom.child_frame_id = frame_id, child_frame_id
     back = m.odometry_from_cdr(serialize_message(odom))
     assert back.position_px == (odom.pose.pose.position.x * 100.0,
@@ -110,7 +142,8 @@ def test_odometry_reads_back_as_pose_in_px_and_yaw_rate(position_px, theta_deg, 
 
 
 def test_odometry_pose_in_metres_and_yaw_quaternion():
-    odom = m.odom_message((250.0, 120.0, math.pi / 2), -10.0, 0.15, 1.0, 5)
+    odom = decoded(m.odom_cdr((250.0, 120.0, math.pi / 2), -10.0, 0.15, 1.0, 5), Odometry)
+    assert (odom.header.frame_id, odom.child_frame_id) == ('odom', 'base_link')
     assert odom.pose.pose.position.x == 2.5 and odom.pose.pose.position.y == 1.2
     q = odom.pose.pose.orientation
     assert 2 * math.atan2(q.z, q.w) == pytest.approx(math.pi / 2)
@@ -121,15 +154,19 @@ def test_odometry_pose_in_metres_and_yaw_quaternion():
        st.integers(0, 10**12))
 def test_trial_event_round_trip_and_levels(trial, step, outcome, stamp):
     event = m.TrialEvent(trial, step, outcome)
-    data = serialize_message(m.trial_event_message(event, stamp))
+    data = m.trial_event_cdr(event, stamp)
     assert m.trial_event_from_cdr(data) == event and m.leading_stamp_ns(data) == stamp
+    foreign = reframed(data, DiagnosticArray, 'diagnostics')
+    assert m.trial_event_from_cdr(foreign) == event
 
 
 def test_trial_event_levels_and_foreign_events_are_checked():
-    msg = m.trial_event_message(m.TrialEvent(3, 57, 'collision'), 123)
-    assert msg.status[0].level == msg.status[0].ERROR
+    msg = decoded(m.trial_event_cdr(m.TrialEvent(3, 57, 'collision'), 123), DiagnosticArray)
+    assert msg.status[0].level == msg.status[0].ERROR and msg.status[0].hardware_id == 'sim'
+    assert [(pair.key, pair.value) for pair in msg.status[0].values] == [('trial', '3'),
+                                                                         ('step', '57')]
     with pytest.raises(ValueError, match='outcome must be one of'):
-        m.trial_event_message(m.TrialEvent(1, 0, 'crashed'), 0)
+        m.trial_event_cdr(m.TrialEvent(1, 0, 'crashed'), 0)
     with pytest.raises(ValueError, match='/trial/outcome: no status'):
         m.trial_event_from_cdr(serialize_message(DiagnosticArray()))
     foreign = DiagnosticArray(status=[DiagnosticStatus(message='running', values=[
@@ -143,40 +180,41 @@ def test_trial_event_levels_and_foreign_events_are_checked():
 
 @given(st.lists(st.floats(allow_nan=False), min_size=12, max_size=12))
 def test_reward_message_names_every_group_and_keeps_float64(values):
-    msg = m.reward_message(values)
+    data = m.reward_cdr(values)
+    msg = decoded(data, Float64MultiArray)
     assert [dim.label for dim in msg.layout.dim] == list(GROUP_NAMES)
-    assert m.rewards_from_cdr(serialize_message(msg)).tolist() == values
+    assert list(msg.data) == values and m.rewards_from_cdr(data).tolist() == values
 
 
 def test_mislabelled_or_miscounted_arrays_are_refused():
     values = np.arange(12) / 7.0
-    mislabelled = m.labelled_array(values, ('left/other',) + GROUP_NAMES[1:],
-                                   m.Float64MultiArray)
+    mislabelled = m.labelled_array_cdr(values, ('left/other',) + GROUP_NAMES[1:],
+                                       Float64MultiArray)
     with pytest.raises(ValueError, match='Float64MultiArray on /reward: array labels'):
-        m.rewards_from_cdr(serialize_message(mislabelled))
-    short = m.reward_message(values)
+        m.rewards_from_cdr(mislabelled)
+    short = decoded(m.reward_cdr(values), Float64MultiArray)
     short.data = short.data[:11]
     with pytest.raises(ValueError, match='11 values for 12 labels'):
         m.rewards_from_cdr(serialize_message(short))
-    rates = m.labelled_array([10.5, 3.25], ('left', 'right'))
-    assert m.labelled_array_from_cdr(serialize_message(rates), ('left', 'right'),
+    rates = m.labelled_array_cdr([10.5, 3.25], ('left', 'right'))
+    assert list(decoded(rates, Float32MultiArray).data) == [10.5, 3.25]
+    assert m.labelled_array_from_cdr(rates, ('left', 'right'),
                                      m.MOTOR_RATES).tolist() == [10.5, 3.25]
 
 
 def every_reader_and_its_message():
     obs = Observation([1.0] * 5, 2.0, 0.5)
-    scan, distance, angle = m.observation_messages(obs, 10**9)
+    scan, distance, angle = m.observation_cdr(obs, 10**9)
     return [(m.scan_sectors_from_cdr, scan), (m.distance_from_cdr, distance),
             (m.bearing_from_cdr, angle),
-            (m.trial_event_from_cdr, m.trial_event_message(m.TrialEvent(1, 2, 'running'), 5)),
-            (m.odometry_from_cdr, m.odom_message((1.0, 2.0, 0.0), 3.0, 0.15, 1.0, 5)),
-            (m.rewards_from_cdr, m.reward_message(np.arange(12.0))),
-            (lambda data: m.text_from_cdr(data, m.SCENARIO_MAP), String(data='scenario'))]
+            (m.trial_event_from_cdr, m.trial_event_cdr(m.TrialEvent(1, 2, 'running'), 5)),
+            (m.odometry_from_cdr, m.odom_cdr((1.0, 2.0, 0.0), 3.0, 0.15, 1.0, 5)),
+            (m.rewards_from_cdr, m.reward_cdr(np.arange(12.0))),
+            (lambda data: m.text_from_cdr(data, m.SCENARIO_MAP), m.text_cdr('scenario'))]
 
 
-@pytest.mark.parametrize('read,msg', every_reader_and_its_message())
-def test_a_truncated_message_is_read_right_or_refused_naming_it(read, msg):
-    data = serialize_message(msg)
+@pytest.mark.parametrize('read,data', every_reader_and_its_message())
+def test_a_truncated_message_is_read_right_or_refused_naming_it(read, data):
     whole = read(data)
     for length in range(len(data)):
         try:
@@ -217,13 +255,13 @@ def test_launcher_starts_the_first_trial_as_the_protocol_needs():
 
 
 def test_trial_state_is_readable_yaml():
-    msg = m.trial_state_message('testing', 4, 20)
-    assert msg.data == '{phase: testing, trial: 4, trials: 20}'
-    assert m.trial_state_from_cdr(serialize_message(msg)) == \
-        {'phase': 'testing', 'trial': 4, 'trials': 20}
-    msg = m.trial_state_message('learning', 3, 20, 0.1)
-    assert msg.data == '{phase: learning, trial: 3, trials: 20, movement_threshold_deg: 0.1}'
-    assert m.trial_state_from_cdr(serialize_message(msg))['movement_threshold_deg'] == 0.1
+    data = m.trial_state_cdr('testing', 4, 20)
+    assert decoded(data, String).data == '{phase: testing, trial: 4, trials: 20}'
+    assert m.trial_state_from_cdr(data) == {'phase': 'testing', 'trial': 4, 'trials': 20}
+    data = m.trial_state_cdr('learning', 3, 20, 0.1)
+    assert decoded(data, String).data == \
+        '{phase: learning, trial: 3, trials: 20, movement_threshold_deg: 0.1}'
+    assert m.trial_state_from_cdr(data)['movement_threshold_deg'] == 0.1
 
 
 def test_period_ns_rejects_nonsense():

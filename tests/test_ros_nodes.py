@@ -92,7 +92,7 @@ def test_realtime_watchdog_holds_the_robot_until_commands_come(ros_domain, spawn
         probe.spin_for(1.0)
         assert max(e.step for e in steps_of(probe)) == 0, 'stepped without any command'
         for _ in range(10):
-            cmd.publish(m.twist_from_theta(0.0, 0.15, 0.1))
+            cmd.publish(m.twist_cdr(0.0, 0.15, 0.1))
             probe.spin_for(0.1)
         moved = max(e.step for e in steps_of(probe))
         assert moved >= 3
@@ -121,7 +121,7 @@ LIDAR_TARGET = (2.0, 0.5)          # distance m, bearing rad
 def lidar_scan():
     """720 beams over 360 degrees (0.5 degree apart, from behind), REP 117 values."""
     scan = LaserScan()
-    scan.header.stamp = m.time_msg(LIDAR_STAMP_NS)
+    scan.header.stamp.sec = LIDAR_STAMP_NS // 1_000_000_000
     scan.angle_min, scan.angle_increment = -math.pi, math.pi / 360
     scan.range_min, scan.range_max = 0.1, 12.0
     scan.ranges = [math.inf] * 300 + [math.nan] * 20 + [-math.inf] + [0.8] * 399
@@ -136,9 +136,9 @@ def send_lidar_step(probe, copies=2):
                   for topic, kind in kinds.items()}
     probe.spin_until(lambda: all(p.get_subscription_count() for p in publishers.values()), 60,
                      'the controller subscribing')
-    _, distance, angle = m.observation_messages(Observation([3.0] * 5, *LIDAR_TARGET),
-                                                LIDAR_STAMP_NS)
-    event = m.trial_event_message(m.TrialEvent(1, 0, 'running'), LIDAR_STAMP_NS)
+    _, distance, angle = m.observation_cdr(Observation([3.0] * 5, *LIDAR_TARGET),
+                                           LIDAR_STAMP_NS)
+    event = m.trial_event_cdr(m.TrialEvent(1, 0, 'running'), LIDAR_STAMP_NS)
     for _ in range(copies):
         for topic, msg in ((m.ULTRASONIC, lidar_scan()), (m.TARGET_DISTANCE, distance),
                            (m.TARGET_ANGLE, angle), (m.TRIAL_OUTCOME, event)):
@@ -156,7 +156,7 @@ def test_snn_controller_takes_a_lidar_scan_and_answers_each_stamp_once(ros_domai
         probe.collect(Twist, m.CMD_VEL, m.STREAM_QOS)
         rewards = probe.node.create_publisher(Float64MultiArray, m.REWARD,
                                               m.REWARD_WRITER_QOS)
-        rewards.publish(m.reward_message([0.0] * 12))          # latched: waits for it
+        rewards.publish(m.reward_cdr([0.0] * 12))          # latched: waits for it
         controller = spawn(node(python, 'snn_nav.nodes.controller'), **pipes)
         commands = send_lidar_step(probe)
         assert len(commands) == 1                              # one answer per stamp

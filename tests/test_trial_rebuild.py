@@ -1,6 +1,4 @@
 """Trials rebuilt from /odom + /trial/outcome, and what counts as a steering movement."""
-from rclpy.serialization import serialize_message
-
 from snn_nav import config, wire
 from snn_nav.experiment import movement_threshold_deg
 from snn_nav.trial_rebuild import TrialRebuilder
@@ -11,9 +9,9 @@ PERIOD_S = 0.5
 def step(trial, k, theta_deg, outcome='running'):
     """(odom, TrialEvent) of step k: 15 px along +x per step, reached by steering theta;
     the odometry as it comes off the wire."""
-    odom = wire.odom_message((100.0 + 15.0 * k, 300.0, 0.0), theta_deg, 0.15, PERIOD_S,
-                             k * wire.period_ns(PERIOD_S))
-    return wire.odometry_from_cdr(serialize_message(odom)), wire.TrialEvent(trial, k, outcome)
+    odom = wire.odom_cdr((100.0 + 15.0 * k, 300.0, 0.0), theta_deg, 0.15, PERIOD_S,
+                         k * wire.period_ns(PERIOD_S))
+    return wire.odometry_from_cdr(odom), wire.TrialEvent(trial, k, outcome)
 
 
 def test_a_trial_is_its_steps_from_step_0_to_its_outcome():

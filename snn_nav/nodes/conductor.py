@@ -10,8 +10,9 @@ first goes out (as 0) when it has answered trial 1's first step, which proves th
 every node of the loop (the reward node too) has that step and the paused sim is
 sent its command; so session_wall_s never includes discovery. From then on, at each
 outcome it records the trial (from /odom and /trial/outcome, matched by stamp, read
-raw and rebuilt by `trial_rebuild` as analysis rebuilds a bag's), switches `learning` on the controller and `start_schedule` on the sim where
-the next trial's phase needs it, and calls the sim's reset. The phase, the trial index
+raw and rebuilt by `trial_rebuild` as analysis rebuilds a bag's), switches `learning`
+on the controller and `start_schedule` on the sim where the next trial's phase needs
+it, and calls the sim's reset. The phase, the trial index
 and the steering-movement threshold go out latched on /trial/state. When the last
 trial has ended and the controller has closed it (its ~/trials_ended), it writes
 result.json (experiment.session_result) and timing.json (session_wall_s: wall time
@@ -201,7 +202,7 @@ class ConductorNode(BaseNode):
 
     def publish_state(self, trial):
         phase, _, _ = self.plan[trial - 1]
-        self.state_pub.publish(m.trial_state_message(phase, trial, len(self.plan),
+        self.state_pub.publish(m.trial_state_cdr(phase, trial, len(self.plan),
                                                      self.movement_threshold_deg))
 
     # --- the end ------------------------------------------------------------------------

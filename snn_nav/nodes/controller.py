@@ -4,16 +4,17 @@ Each step's observation (rebuilt from /ultrasonic, /target/distance, /target/ang
 matched by stamp with /trial/outcome) and its reward (/reward, the next one in order)
 go to the agent, with the same results as `experiment.run_trial` in one process (the
 SNN controller acts before its reward comes and learns when it does; see
-SNNControllerNode): a running step is answered with one /cmd_vel (each stamp once, republished copies
-are ignored), the step that ends a trial gets no command and closes the trial with
-its terminal reward. `learning` may change while running; it takes effect at the next
+SNNControllerNode): a running step is answered with one /cmd_vel (each stamp once,
+republished copies are ignored), the step that ends a trial gets no command and closes
+the trial with its terminal reward. `learning` may change while running; it takes effect at the next
 trial start, so a trial is either all learning or all testing. With `checkpoint`
 set, the agent is loaded from it at start (if the file exists) and saved to it,
 atomically, at each trial end. ~/trials_ended (latched) counts the trials closed; it
 first goes out, as 0, once the first step is answered: the loop is then live (the
 conductor waits for it before it resumes the paused sim and starts the clock).
-The per-step topics come in raw (serialized CDR, read by `wire`'s `*_from_cdr`):
-rclpy's conversion to message objects would cost more than the reading itself.
+The per-step topics come in raw and go out raw (serialized CDR, read by `wire`'s
+`*_from_cdr` and written by its `*_cdr`): rclpy's conversion from or to message
+objects would cost more than the reading or writing itself.
 """
 import os
 import sys
@@ -106,7 +107,7 @@ class AgentNode(BaseNode):
             self.agent.begin_trial()
 
     def command(self, step):
-        self.cmd_pub.publish(m.twist_from_theta(step.theta_deg, self.speed_m_s, self.period_s))
+        self.cmd_pub.publish(m.twist_cdr(step.theta_deg, self.speed_m_s, self.period_s))
         self.publish_introspection(step)
         if not self.answered:
             self.publish_trials_ended()
@@ -180,10 +181,10 @@ class SNNControllerNode(AgentNode):
 
     def publish_introspection(self, step):
         if self.rates_pub.get_subscription_count():
-            self.rates_pub.publish(m.labelled_array(step.motor_rates_hz, MOTORS))
+            self.rates_pub.publish(m.labelled_array_cdr(step.motor_rates_hz, MOTORS))
         if self.spikes_pub.get_subscription_count():
-            self.spikes_pub.publish(m.labelled_array(step.group_spike_counts,
-                                                     SPIKE_GROUP_NAMES))
+            self.spikes_pub.publish(m.labelled_array_cdr(step.group_spike_counts,
+                                                         SPIKE_GROUP_NAMES))
 
 
 def main(argv=None):

@@ -21,6 +21,7 @@ from rosgraph_msgs.msg import Clock
 from snn_nav.bag_reader import BagReadError, read_bag
 from snn_nav.mcap_schema import SchemaError, message_class
 from snn_nav.replay import CLOCK_TOPIC, playback, selected_topics
+from snn_nav.wire import clock_cdr
 
 ACK_TIMEOUT_S = 5.0
 POLL_S = 0.02
@@ -82,9 +83,7 @@ class PlayerNode(Node):
         for item in plan:
             time.sleep(max(0.0, start_s + item.delay_s - time.monotonic()))
             if item.clock_ns is not None:
-                clock = Clock()
-                clock.clock.sec, clock.clock.nanosec = divmod(item.clock_ns, 1_000_000_000)
-                self.clock_pub.publish(clock)
+                self.clock_pub.publish(clock_cdr(item.clock_ns))
             self.publishers_by_topic[item.message.topic].publish(item.message.data)
             self.played += 1
         for pub in self.publishers_by_topic.values():

@@ -43,7 +43,7 @@ class RewardNode(BaseNode):
         obs, event = m.step_from_parts(parts)
         if self.params['added_latency_s'] > 0:
             time.sleep(self.params['added_latency_s'])
-        self.pub.publish(m.reward_message(group_rewards(obs, event.outcome, self.cfg)))
+        self.pub.publish(m.reward_cdr(group_rewards(obs, event.outcome, self.cfg)))
 
 
 def main(argv=None):
