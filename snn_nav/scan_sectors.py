@@ -20,6 +20,7 @@ import functools
 import math
 
 import numpy as np
+from numba import njit
 
 from sim_node.observation import PX_PER_M, ULTRASONIC_BEARINGS_DEG, ULTRASONIC_RANGE_PX
 
@@ -67,12 +68,29 @@ def reduce_scan(ranges_m, angle_min_rad, angle_increment_rad, range_min_m, range
     if not 0.0 <= range_min_m <= range_max_m:
         raise ValueError(f'scan needs 0 <= range_min <= range_max, got {range_min_m}, '
                          f'{range_max_m}')
-    readings = ranges.copy()
-    readings[(ranges < np.float32(range_min_m)) | (ranges > np.float32(range_max_m))] = np.nan
-    readings[ranges == np.inf] = NO_ECHO_M
-    readings[ranges == -np.inf] = np.float32(0.0)
     sectors = _scan_sectors(float(angle_min_rad), float(angle_increment_rad), ranges.size)
-    used = (sectors >= 0) & ~np.isnan(readings)
     result = np.full(len(ULTRASONIC_BEARINGS_DEG), NO_ECHO_M, dtype=np.float32)
-    np.minimum.at(result, sectors[used], readings[used])
+    _nearest_per_sector(ranges, sectors, np.float32(range_min_m), np.float32(range_max_m),
+                        result)
     return result
+
+
+@njit(cache=True)
+def _nearest_per_sector(ranges, sectors, range_min_m, range_max_m, result):
+    """result[s] <- the nearest REP 117 reading among sector s's beams (float32 throughout).
+
+    One compiled pass: a 5-beam scan costs a few microseconds where a dozen numpy calls
+    cost tens, on the controller's path from the scan to the command.
+    """
+    for k in range(ranges.size):
+        sector = sectors[k]
+        if sector < 0:
+            continue
+        reading = ranges[k]
+        if reading == np.inf:
+            reading = NO_ECHO_M
+        elif reading == -np.inf:
+            reading = np.float32(0.0)
+        elif not range_min_m <= reading <= range_max_m:      # NaN fails this too
+            continue
+        result[sector] = min(result[sector], reading)

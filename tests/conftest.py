@@ -6,8 +6,14 @@ import subprocess
 import sys
 
 import pytest
+from hypothesis import settings
 
 from snn_nav import isolation
+
+# Tests check behaviour, never wall time: no per-example deadline (the first example
+# to reach a numba kernel compiles it, or loads it from the cache).
+settings.register_profile('behaviour', deadline=None)
+settings.load_profile('behaviour')
 
 _domain_ids = itertools.count(1)
 MAX_DOMAIN_ID = 200          # Fast DDS port arithmetic allows up to 232

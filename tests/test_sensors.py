@@ -45,7 +45,7 @@ def test_walls_at_known_distances_per_beam(empty):
                                     100 * math.sqrt(2) - RADIUS_PX, 100 - RADIUS_PX], abs=1e-6)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200)
 @given(x=st.floats(20, 780), y=st.floats(20, 580), heading=st.floats(-math.pi, math.pi))
 def test_ranges_match_the_closed_form_for_any_pose(empty, x, y, heading):
     expected = [min(_exit_distance_px(x, y, heading + math.radians(b)) - RADIUS_PX, 300.0)

@@ -122,7 +122,7 @@ def _side_of_wall_px(scenario, x_px, y_px):
     return ((x1 - x0) * (y_px - y0) - (y1 - y0) * (x_px - x0)) / length
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=150)
 @given(wall=st.integers(0, 2), y=st.floats(30.0, 570.0), heading=st.floats(-math.pi, math.pi),
        steers=st.lists(st.floats(-90.0, 90.0), min_size=1, max_size=40),
        step_px=st.sampled_from([15.0, 45.0]))
