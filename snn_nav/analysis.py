@@ -175,6 +175,15 @@ def analyze(bag_path, movement_threshold_deg=None):
     (/trial/state), or 1 deg (the presets') in a bag that lacks it; a number overrides.
     """
     bag = read_bag(bag_path)
+    try:
+        return _analysis(bag, movement_threshold_deg)
+    except (AnalysisError, ScenarioError):
+        raise
+    except ValueError as error:                # a malformed message, named by its reader
+        raise AnalysisError(f'bag {bag.path}: {error}') from None
+
+
+def _analysis(bag, movement_threshold_deg):
     maps = bag.of(m.SCENARIO_MAP)
     if not maps:
         raise AnalysisError(f'bag {bag.path} has no {m.SCENARIO_MAP} message (the sim '

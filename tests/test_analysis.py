@@ -2,9 +2,11 @@
 import json
 import subprocess
 import sys
+from importlib import resources
 from pathlib import Path
 
 from recorded_run import EXPECTED_TRIALS, write_run_bag
+from snn_nav import wire as m
 from snn_nav.analysis import analyze
 from snn_nav.bag_writer import BagWriter
 from snn_nav.cli import main as snn_nav
@@ -94,6 +96,17 @@ def test_bags_that_cannot_be_analysed_say_why(tmp_path, capsys):
         bag.add_topic('/odom', 'nav_msgs/msg/Odometry')
     assert snn_nav(['analyze', str(no_map), '--out', str(tmp_path / 'b')]) == 2
     assert 'has no /scenario/map message' in capsys.readouterr().err
+    cut_odom = tmp_path / 'cut_odom.mcap'           # a malformed message: its reader names it
+    scenario_text = (resources.files('sim_node') / 'scenarios' / 'scenario1.yaml').read_text()
+    with BagWriter(cut_odom) as bag:
+        for topic, type_name in (('/scenario/map', 'std_msgs/msg/String'),
+                                 ('/odom', 'nav_msgs/msg/Odometry')):
+            bag.add_topic(topic, type_name)
+        bag.write('/scenario/map', m.text_cdr(scenario_text), 0)
+        bag.write('/odom', m.odom_cdr((10.0, 20.0, 0.0), 0.0, 0.15, 1.0, 5)[:60], 5)
+    assert snn_nav(['analyze', str(cut_odom), '--out', str(tmp_path / 'c')]) == 2
+    assert (f'snn-nav analyze: bag {cut_odom}: nav_msgs/Odometry on /odom: truncated'
+            in capsys.readouterr().err)
 
 
 def test_the_sample_bag_gives_the_result_its_run_wrote():
