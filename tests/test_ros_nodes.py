@@ -128,7 +128,7 @@ def lidar_scan():
     return scan
 
 
-def send_lidar_step(probe, copies=2):
+def publish_lidar_step(probe, copies=2):
     """One running step with the lidar scan, published `copies` times (republished)."""
     kinds = {m.ULTRASONIC: LaserScan, m.TARGET_DISTANCE: Range,
              m.TARGET_ANGLE: Vector3Stamped, m.TRIAL_OUTCOME: DiagnosticArray}
@@ -144,6 +144,11 @@ def send_lidar_step(probe, copies=2):
                            (m.TARGET_ANGLE, angle), (m.TRIAL_OUTCOME, event)):
             publishers[topic].publish(msg)
         probe.spin_for(0.5)
+
+
+def send_lidar_step(probe, copies=2):
+    """publish_lidar_step, then the commands that answer it."""
+    publish_lidar_step(probe, copies)
     probe.spin_until(lambda: probe.received[m.CMD_VEL], 30, 'a command')
     probe.spin_for(1.0)
     return probe.received[m.CMD_VEL]
@@ -161,6 +166,24 @@ def test_snn_controller_takes_a_lidar_scan_and_answers_each_stamp_once(ros_domai
         commands = send_lidar_step(probe)
         assert len(commands) == 1                              # one answer per stamp
         assert commands[0].linear.x == pytest.approx(0.15)
+        stop_cleanly([controller])
+
+
+def test_an_answer_is_held_until_cmd_vel_has_a_subscriber(ros_domain, spawn, python):
+    """Each stamp is answered once, so a command sent before /cmd_vel's subscriber is
+    matched would be lost and the lockstep would stall: the controller holds it."""
+    pipes = dict(stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    with Probe(ros_domain) as probe:
+        rewards = probe.node.create_publisher(Float64MultiArray, m.REWARD,
+                                              m.REWARD_WRITER_QOS)
+        rewards.publish(m.reward_cdr([0.0] * 12))
+        controller = spawn(node(python, 'snn_nav.nodes.controller'), **pipes)
+        publish_lidar_step(probe)                   # answered while nobody listens
+        probe.spin_for(1.0)
+        probe.collect(Twist, m.CMD_VEL, m.STREAM_QOS)
+        probe.spin_until(lambda: probe.received[m.CMD_VEL], 30, 'the held command')
+        probe.spin_for(1.0)
+        assert len(probe.received[m.CMD_VEL]) == 1
         stop_cleanly([controller])
 
 

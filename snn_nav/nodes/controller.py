@@ -35,6 +35,7 @@ from snn_nav.rewards import MOTORS
 from snn_nav.seeds import session_streams
 from snn_nav.snn_agent import SPIKE_GROUP_NAMES
 
+HELD_COMMAND_POLL_S = 0.05
 SENSOR_QOS = {'reliable': m.STREAM_QOS, 'sensor_data': qos_profile_sensor_data}
 
 COMMON_PARAMETERS = (
@@ -85,6 +86,8 @@ class AgentNode(BaseNode):
                           lambda part: m.STREAM_QOS if part == 'event' else sensor_qos)
         self.cmd_pub = self.create_publisher(Twist, m.CMD_VEL, m.STREAM_QOS)
         self.trials_pub = self.create_publisher(UInt32, '~/trials_ended', m.LATCHED_QOS)
+        self.held_step = None               # an answer waiting for /cmd_vel's subscriber
+        self.create_timer(HELD_COMMAND_POLL_S, self._send_held)
 
     def reward(self, obs, outcome, parts):
         """The reward of this step, for the serial `on_step` (Q-learning computes it)."""
@@ -107,6 +110,16 @@ class AgentNode(BaseNode):
             self.agent.begin_trial()
 
     def command(self, step):
+        """Answer the step on /cmd_vel; with no subscriber matched yet (discovery still
+        under way) the answer is held and sent once one is: each stamp is answered once,
+        so a command sent into the void would stall the lockstep."""
+        self.held_step = step
+        self._send_held()
+
+    def _send_held(self):
+        if self.held_step is None or self.cmd_pub.get_subscription_count() == 0:
+            return
+        step, self.held_step = self.held_step, None
         self.cmd_pub.publish(m.twist_cdr(step.theta_deg, self.speed_m_s, self.period_s))
         self.publish_introspection(step)
         if not self.answered:
