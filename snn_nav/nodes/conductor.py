@@ -64,7 +64,8 @@ class ConductorNode(BaseNode):
         Param('out', '', 'folder for result.json (empty: log only)'),
         Param('control_period_s', 1.0, 'sim time of one control step (s), as the sim\'s'),
         Param('recorder', '', 'name of a recorder node to wait for: trial 1 resumes only '
-              'once it subscribes every per-step topic (empty: none)'),
+              'once it subscribes every per-step topic and its bag holds step 0 (empty: '
+              'none)'),
     )
 
     def __init__(self):
@@ -89,6 +90,10 @@ class ConductorNode(BaseNode):
         m.subscribe_steps(self, m.TRIAL_RECORD_PARTS, self.on_step, lambda part: m.STREAM_QOS)
         self.create_subscription(UInt32, f'/{self.controller}/trials_ended',
                                  self._on_trials_ended, m.LATCHED_QOS)
+        self.recorded_topics = set()   # what the recorder's bag holds messages of
+        if p['recorder']:
+            self.create_subscription(String, f'/{p["recorder"]}/topics_with_messages',
+                                     self._on_recorded, m.LATCHED_QOS, raw=True)
         self.state_pub = self.create_publisher(String, m.TRIAL_STATE, m.LATCHED_QOS)
         self.sim_params = AsyncParameterClient(self, m.SIM_NODE)
         self.controller_params = AsyncParameterClient(self, self.controller)
@@ -113,15 +118,28 @@ class ConductorNode(BaseNode):
             return
         self.sim_params.get_parameters(['start_schedule'], self._check_schedule)
 
+    def _on_recorded(self, data):
+        topic = f'/{self.params["recorder"]}/topics_with_messages'
+        self.recorded_topics = set(m.text_from_cdr(data, topic).split('\n'))
+
     def recorder_ready(self):
+        """The recorder subscribes every per-step topic, and its bag already holds trial
+        1's first step: the messages the paused sim republishes, and the latched reward.
+
+        (Subscribed in the graph is not yet matched by the sim's writers: a bag could
+        miss step 0, and so trial 1.)"""
         recorder = self.params['recorder']
         if not recorder:
             return True
+        reward = [] if self.method == 'Q' else [m.REWARD]
         topics = [m.ULTRASONIC, m.TARGET_DISTANCE, m.TARGET_ANGLE, m.ODOM, m.CLOCK,
-                  m.TRIAL_OUTCOME, m.CMD_VEL] + ([] if self.method == 'Q' else [m.REWARD])
-        return all(any(info.node_name == recorder
-                       for info in self.get_subscriptions_info_by_topic(topic))
-                   for topic in topics)
+                  m.TRIAL_OUTCOME, m.CMD_VEL] + reward
+        subscribed = all(any(info.node_name == recorder
+                             for info in self.get_subscriptions_info_by_topic(topic))
+                         for topic in topics)
+        republished = [m.ULTRASONIC, m.TARGET_DISTANCE, m.TARGET_ANGLE, m.ODOM,
+                       m.TRIAL_OUTCOME] + reward
+        return subscribed and set(republished) <= self.recorded_topics
 
     def _check_schedule(self, future):
         schedule = future.result().values[0].string_value

@@ -5,7 +5,9 @@ so nothing is decoded and re-encoded; each topic is subscribed as soon as a publ
 offers it, with QoS matching that publisher (a latched, transient-local topic such as
 /scenario/map is subscribed transient-local and so arrives even if published long
 before). SIGINT and SIGTERM close the bag with its summary; the bag is flushed every
-`flush_period_s`, so even a SIGKILL keeps what came before.
+`flush_period_s`, so even a SIGKILL keeps what came before. ~/topics_with_messages
+(std_msgs/String, latched: one topic per line) names the topics that have had a message
+in the bag, so a conductor can start a run only once the bag holds its first step.
 
 Usage: recorder_node [--output FILE.mcap] [--topics T ...] [--ros-args -p name:=value ...]
 """
@@ -21,10 +23,12 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rcl_interfaces.msg import ParameterDescriptor
+from std_msgs.msg import String
 
 from snn_nav.bag_writer import BagWriteError, BagWriter, offered_qos
 from snn_nav.mcap_schema import SchemaError, message_class
 from snn_nav.message_time import MessageClock
+from snn_nav.nodes import messages as m
 from snn_nav.nodes.runtime import Param
 
 PARAMETERS = (
@@ -79,6 +83,10 @@ class RecorderNode(Node):
                                 flush_period_s=self.get_parameter('flush_period_s').value)
         self.message_clock = MessageClock()
         self.recorded = {}           # topic -> subscription
+        self.with_messages = set()   # topics that have had a message
+        self.status_pub = self.create_publisher(String, '~/topics_with_messages',
+                                                m.LATCHED_QOS)
+        self.excluded.add(self.status_pub.topic_name)      # not our own status
         self.failure = None          # a BagWriteError that ended the recording
         self.get_logger().info(f'recording to {self.writer.path}')
         self.discover_topics()
@@ -115,6 +123,9 @@ class RecorderNode(Node):
 
     def on_message(self, topic, type_name, data):
         self.guarded(self.writer.write, topic, data, self.message_clock.time_ns(type_name, data))
+        if topic not in self.with_messages:
+            self.with_messages.add(topic)
+            self.status_pub.publish(m.text_cdr('\n'.join(sorted(self.with_messages))))
 
     def guarded(self, write, *args):
         """Run one bag write; a failure ends the recording (main loop) instead of raising."""
