@@ -114,20 +114,34 @@ def scan_sectors_from_cdr(data, topic=ULTRASONIC):
 
 
 def distance_from_cdr(data, topic=TARGET_DISTANCE):
-    """The float32 range of a serialized sensor_msgs/Range."""
-    reader = CdrReader(data, f'sensor_msgs/Range on {topic}')
+    """The float32 range of a serialized sensor_msgs/Range (finite, or a ValueError)."""
+    what = f'sensor_msgs/Range on {topic}'
+    reader = CdrReader(data, what)
     reader.header()
     reader.uint8('radiation_type')
     _, _, _, distance_m, _ = reader.float32s(5, 'field_of_view..variance')
-    return np.float32(distance_m)
+    return _finite_float32(distance_m, what, 'range')
 
 
 def bearing_from_cdr(data, topic=TARGET_ANGLE):
-    """The bearing (vector.z, as float32) of a serialized geometry_msgs/Vector3Stamped."""
-    reader = CdrReader(data, f'geometry_msgs/Vector3Stamped on {topic}')
+    """The bearing (vector.z, as float32) of a serialized geometry_msgs/Vector3Stamped
+    (finite, or a ValueError)."""
+    what = f'geometry_msgs/Vector3Stamped on {topic}'
+    reader = CdrReader(data, what)
     reader.header()
     _, _, z = reader.float64s(3, 'vector')
-    return np.float32(z)
+    return _finite_float32(z, what, 'vector.z')
+
+
+def _finite_float32(value, what, field):
+    """`value` as the float32 reading the network takes, which must be finite: NaN
+    (REP 117: no valid measurement), infinities and values beyond float32 are refused
+    here, naming the message, rather than deep in the agent."""
+    with np.errstate(over='ignore'):
+        reading = np.float32(value)
+    if not np.isfinite(reading):
+        raise ValueError(f'{what}: {field} is {reading}, not a finite reading')
+    return reading
 
 
 # --- steering -------------------------------------------------------------------------

@@ -77,6 +77,13 @@ def test_scan_layout_is_rep103_and_no_echo_is_inf():
     assert math.isinf(scan.ranges[4]) and scan.ranges[3] == np.float32(2.999)
 
 
+def test_target_readings_that_are_not_finite_are_refused_naming_the_field():
+    with pytest.raises(ValueError, match='Range on /target/distance: range is nan'):
+        m.distance_from_cdr(m.distance_cdr(math.nan, 0))
+    with pytest.raises(ValueError, match='Vector3Stamped on /target/angle: vector.z is inf'):
+        m.bearing_from_cdr(m.angle_cdr(1e300, 0))          # beyond float32: inf
+
+
 def test_rclpy_reads_the_range_angle_and_clock_builders_as_their_fields_say():
     stamp = 12_345_678_901
     distance = decoded(m.distance_cdr(3.25, stamp), Range)

@@ -128,8 +128,9 @@ def lidar_scan():
     return scan
 
 
-def publish_lidar_step(probe, copies=2):
-    """One running step with the lidar scan, published `copies` times (republished)."""
+def publish_lidar_step(probe, copies=2, first_copy=None):
+    """One running step with the lidar scan, published `copies` times (republished);
+    first_copy {topic: bytes} replaces those parts in the first copy."""
     kinds = {m.ULTRASONIC: LaserScan, m.TARGET_DISTANCE: Range,
              m.TARGET_ANGLE: Vector3Stamped, m.TRIAL_OUTCOME: DiagnosticArray}
     publishers = {topic: probe.node.create_publisher(kind, topic, m.STREAM_QOS)
@@ -139,10 +140,10 @@ def publish_lidar_step(probe, copies=2):
     _, distance, angle = m.observation_cdr(Observation([3.0] * 5, *LIDAR_TARGET),
                                            LIDAR_STAMP_NS)
     event = m.trial_event_cdr(m.TrialEvent(1, 0, 'running'), LIDAR_STAMP_NS)
-    for _ in range(copies):
+    for copy in range(copies):
         for topic, msg in ((m.ULTRASONIC, lidar_scan()), (m.TARGET_DISTANCE, distance),
                            (m.TARGET_ANGLE, angle), (m.TRIAL_OUTCOME, event)):
-            publishers[topic].publish(msg)
+            publishers[topic].publish((first_copy or {}).get(topic, msg) if copy == 0 else msg)
         probe.spin_for(0.5)
 
 
@@ -167,6 +168,31 @@ def test_snn_controller_takes_a_lidar_scan_and_answers_each_stamp_once(ros_domai
         assert len(commands) == 1                              # one answer per stamp
         assert commands[0].linear.x == pytest.approx(0.15)
         stop_cleanly([controller])
+
+
+def test_unreadable_messages_are_skipped_with_a_warning_and_the_node_stays_up(
+        ros_domain, spawn, python):
+    """A NaN target distance (REP 117: no measurement) and a truncated message are
+    skipped, named in a warning; the good copies that follow complete the step."""
+    with Probe(ros_domain) as probe:
+        probe.collect(Twist, m.CMD_VEL, m.STREAM_QOS)
+        rewards = probe.node.create_publisher(Float64MultiArray, m.REWARD,
+                                              m.REWARD_WRITER_QOS)
+        rewards.publish(m.reward_cdr([0.0] * 12))
+        controller = spawn(node(python, 'snn_nav.nodes.controller'),
+                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        _, _, angle = m.observation_cdr(Observation([3.0] * 5, *LIDAR_TARGET), LIDAR_STAMP_NS)
+        publish_lidar_step(probe, first_copy={
+            m.TARGET_DISTANCE: m.distance_cdr(math.nan, LIDAR_STAMP_NS),
+            m.TARGET_ANGLE: angle[:30]})
+        probe.spin_until(lambda: probe.received[m.CMD_VEL], 30, 'a command')
+        probe.spin_for(1.0)
+        assert len(probe.received[m.CMD_VEL]) == 1 and controller.poll() is None
+        controller.send_signal(signal.SIGINT)
+        _, stderr = controller.communicate(timeout=15)
+        assert controller.returncode == 0, stderr
+        assert 'skipped a message: sensor_msgs/Range on /target/distance: range is nan' in stderr
+        assert 'Vector3Stamped on /target/angle: truncated' in stderr
 
 
 def test_an_answer_is_held_until_cmd_vel_has_a_subscriber(ros_domain, spawn, python):

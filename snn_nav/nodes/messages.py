@@ -5,6 +5,9 @@ rclpy) so that analysis can read bags with them; they are re-exported here next 
 QoS profiles, which need rclpy, so a node reads all of it through one module, and
 next to `subscribe_steps`, the one way a node takes a step's stamped parts.
 """
+import math
+import time
+
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from snn_nav.lockstep import StepAssembler
@@ -28,16 +31,32 @@ REWARD_READER_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
                                durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
+WARNING_INTERVAL_S = 1.0       # a topic's unreadable messages: one warning a second
+
+
 def subscribe_steps(node, step_parts, on_step, qos_of_part):
     """Raw subscriptions of `node` to `step_parts` (wire.StepPart), each message read as
     it comes and matched by stamp (lockstep.StepAssembler): on_step(stamp_ns, parts)
-    for every completed step, parts {part name: read value}. qos_of_part(part name)."""
+    for every completed step, parts {part name: read value}. qos_of_part(part name).
+
+    A message that cannot be read (malformed, or a reading that is not finite) is
+    skipped with a warning that names it: the node stays up, and the step completes
+    with a good copy of the part (the sim republishes an awaited step) or not at all.
+    """
     assembler = StepAssembler([step_part.part for step_part in step_parts])
 
     def receiver(step_part):
+        warned_s = [-math.inf]            # at most one warning a second per topic
+
         def receive(data):
-            for stamp_ns, parts in assembler.add(step_part.part, step_part.read(data),
-                                                 step_part.stamp_ns(data)):
+            try:
+                value, stamp_ns = step_part.read(data), step_part.stamp_ns(data)
+            except ValueError as error:
+                if time.monotonic() - warned_s[0] >= WARNING_INTERVAL_S:
+                    warned_s[0] = time.monotonic()
+                    node.get_logger().warning(f'skipped a message: {error}')
+                return
+            for stamp_ns, parts in assembler.add(step_part.part, value, stamp_ns):
                 on_step(stamp_ns, parts)
         return receive
 
