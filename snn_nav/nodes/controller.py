@@ -87,7 +87,8 @@ class AgentNode(BaseNode):
         self.cmd_pub = self.create_publisher(Twist, m.CMD_VEL, m.STREAM_QOS)
         self.trials_pub = self.create_publisher(UInt32, '~/trials_ended', m.LATCHED_QOS)
         self.held_step = None               # an answer waiting for /cmd_vel's subscriber
-        self.create_timer(HELD_COMMAND_POLL_S, self._send_held)
+        self.held_retry = self.create_timer(HELD_COMMAND_POLL_S, self._send_held)
+        self.held_retry.cancel()            # runs only while an answer is held
 
     def reward(self, obs, outcome, parts):
         """The reward of this step, for the serial `on_step` (Q-learning computes it)."""
@@ -117,8 +118,13 @@ class AgentNode(BaseNode):
         self._send_held()
 
     def _send_held(self):
-        if self.held_step is None or self.cmd_pub.get_subscription_count() == 0:
+        if self.held_step is None:
             return
+        if self.cmd_pub.get_subscription_count() == 0:
+            if self.held_retry.is_canceled():
+                self.held_retry.reset()
+            return
+        self.held_retry.cancel()
         step, self.held_step = self.held_step, None
         self.cmd_pub.publish(m.twist_cdr(step.theta_deg, self.speed_m_s, self.period_s))
         self.publish_introspection(step)
