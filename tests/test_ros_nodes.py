@@ -68,9 +68,15 @@ def test_late_joining_controller_runs_and_the_graph_is_as_documented(ros_domain,
         controller = spawn(node(python, 'snn_nav.nodes.controller'), **pipes)
         probe.spin_until(lambda: any(e.trial >= 2 for e in steps_of(probe)), 60,
                          'a second trial (auto_reset after a 5-step limit)')
-        types = dict(probe.node.get_topic_names_and_types())
-        for topic, kind in EXPECTED_TYPES.items():
-            assert types.get(topic) == [kind], topic
+        def documented():       # the graph is learnt by discovery: it may still lag
+            types = dict(probe.node.get_topic_names_and_types())
+            return {topic: types.get(topic) for topic in EXPECTED_TYPES}
+        try:
+            probe.spin_until(lambda: documented() == {topic: [kind] for topic, kind
+                                                      in EXPECTED_TYPES.items()},
+                             30, 'every documented topic in the graph')
+        except AssertionError:
+            raise AssertionError(f'the graph has {documented()}') from None
         assert 'target' in probe.received[m.SCENARIO_MAP][0].data
         rewards = probe.received[m.REWARD]
         assert [dim.label for dim in rewards[0].layout.dim] == list(GROUP_NAMES)
