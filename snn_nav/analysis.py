@@ -27,7 +27,6 @@ from snn_nav import wire as m
 from snn_nav.bag_reader import BagReadError, read_bag
 from snn_nav.config import SteeringConfig
 from snn_nav.experiment import percent_text, phase_metrics
-from snn_nav.lockstep import StepAssembler
 from snn_nav.plots import plt, trajectory_figure
 from snn_nav.rewards import GROUP_NAMES, MOTORS
 from snn_nav.trial_rebuild import TrialRebuilder
@@ -52,15 +51,14 @@ def scenario_from_map(text):
 
 def recorded_steps(bag):
     """[(stamp_ns, wire.OdomReading, TrialEvent)] of every step, once each, in stamp order."""
-    assembler = StepAssembler([step_part.part for step_part in m.TRIAL_RECORD_PARTS])
+    reader = m.StepReader(m.TRIAL_RECORD_PARTS)
     parts_of_topics = {step_part.topic: step_part for step_part in m.TRIAL_RECORD_PARTS}
     steps = []
     for message in bag.messages:
         step_part = parts_of_topics.get(message.topic)
         if step_part is None:
             continue
-        for stamp_ns, parts in assembler.add(step_part.part, step_part.read(message.data),
-                                             step_part.stamp_ns(message.data)):
+        for stamp_ns, parts in reader.add(step_part, message.data):
             steps.append((stamp_ns, parts['odom'], parts['event']))
     return steps
 

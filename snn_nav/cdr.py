@@ -83,7 +83,7 @@ class CdrReader:
     def time_ns(self, field='stamp'):
         """A builtin_interfaces/Time (int32 sec, uint32 nanosec) in nanoseconds."""
         sec, nanosec = self._unpack(self._structs['iI'], 4, field)
-        return sec * 1_000_000_000 + nanosec
+        return sec * _NS_PER_S + nanosec
 
     def string(self, field):
         """A string: its length counts the NUL, which must be there."""

@@ -27,6 +27,7 @@ from std_msgs.msg import Float32MultiArray, Float64MultiArray
 from sim_node.observation import (PX_PER_M, TARGET_RANGE_PX, ULTRASONIC_BEARINGS_DEG,
                                   ULTRASONIC_RANGE_PX, Observation)
 from snn_nav.cdr import CdrReader, CdrWriter, leading_stamp_ns
+from snn_nav.lockstep import StepAssembler
 from snn_nav.rewards import GROUP_NAMES, OUTCOMES
 from snn_nav.scan_sectors import reduce_scan
 
@@ -259,6 +260,21 @@ class StepPart(NamedTuple):
 
     def stamp_ns(self, data):
         return leading_stamp_ns(data, f'{self.message_type.__name__} on {self.topic}')
+
+
+class StepReader:
+    """Serialized step messages in, as they come; completed steps out, matched by stamp
+    (lockstep.StepAssembler): one path from a part's bytes to its step, for the nodes
+    live and for analysis over a bag."""
+
+    def __init__(self, step_parts):
+        self.assembler = StepAssembler([step_part.part for step_part in step_parts])
+
+    def add(self, step_part, data):
+        """The steps `data` (a message of `step_part`) completes: [(stamp_ns, {part:
+        value})]. An unreadable message is a ValueError that names it."""
+        value, stamp_ns = step_part.read(data), step_part.stamp_ns(data)
+        return self.assembler.add(step_part.part, value, stamp_ns)
 
 
 # The stamped messages that make one control step, matched by stamp. Each is read as it

@@ -12,12 +12,12 @@ sent its command; so session_wall_s never includes discovery. From then on, at e
 outcome it records the trial (from /odom and /trial/outcome, matched by stamp, read
 raw and rebuilt by `trial_rebuild` as analysis rebuilds a bag's), switches `learning`
 on the controller and `start_schedule` on the sim where the next trial's phase needs
-it, and calls the sim's reset. The phase, the trial index
-and the steering-movement threshold go out latched on /trial/state. When the last
-trial has ended and the controller has closed it (its ~/trials_ended), it writes
-result.json (experiment.session_result) and timing.json (session_wall_s: wall time
-from resuming trial 1 to the last outcome, start-up excluded) and exits; a failed
-check exits non-zero.
+it, and calls the sim's reset. The phase, the trial index and the steering-movement
+threshold go out latched on /trial/state. When the last trial has ended and the
+controller has closed it (its ~/trials_ended), it writes result.json
+(experiment.session_result) and timing.json (session_wall_s: wall time from resuming
+trial 1 to the last outcome, start-up excluded) and exits; a failed check exits
+non-zero.
 """
 import json
 import sys

@@ -6,8 +6,8 @@ go to the agent, with the same results as `experiment.run_trial` in one process 
 SNN controller acts before its reward comes and learns when it does; see
 SNNControllerNode): a running step is answered with one /cmd_vel (each stamp once,
 republished copies are ignored), the step that ends a trial gets no command and closes
-the trial with its terminal reward. `learning` may change while running; it takes effect at the next
-trial start, so a trial is either all learning or all testing. With `checkpoint`
+the trial with its terminal reward. `learning` may change while running; it takes
+effect at the next trial start, so a trial is either all learning or all testing. With `checkpoint`
 set, the agent is loaded from it at start (if the file exists) and saved to it,
 atomically, at each trial end. ~/trials_ended (latched) counts the trials closed; it
 first goes out, as 0, once the first step is answered: the loop is then live (the

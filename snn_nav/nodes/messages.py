@@ -10,7 +10,6 @@ import time
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from snn_nav.lockstep import StepAssembler
 from snn_nav.wire import *  # noqa: F403 (the wire format, as the nodes' `m.` namespace)
 
 # Per-step streams: reliable and keep-all, so lockstep never loses a step; a
@@ -36,27 +35,27 @@ WARNING_INTERVAL_S = 1.0       # a topic's unreadable messages: one warning a se
 
 def subscribe_steps(node, step_parts, on_step, qos_of_part):
     """Raw subscriptions of `node` to `step_parts` (wire.StepPart), each message read as
-    it comes and matched by stamp (lockstep.StepAssembler): on_step(stamp_ns, parts)
+    it comes and matched by stamp (wire.StepReader): on_step(stamp_ns, parts)
     for every completed step, parts {part name: read value}. qos_of_part(part name).
 
     A message that cannot be read (malformed, or a reading that is not finite) is
     skipped with a warning that names it: the node stays up, and the step completes
     with a good copy of the part (the sim republishes an awaited step) or not at all.
     """
-    assembler = StepAssembler([step_part.part for step_part in step_parts])
+    reader = StepReader(step_parts)  # noqa: F405 (from the wire format)
 
     def receiver(step_part):
         warned_s = [-math.inf]            # at most one warning a second per topic
 
         def receive(data):
             try:
-                value, stamp_ns = step_part.read(data), step_part.stamp_ns(data)
+                completed = reader.add(step_part, data)
             except ValueError as error:
                 if time.monotonic() - warned_s[0] >= WARNING_INTERVAL_S:
                     warned_s[0] = time.monotonic()
                     node.get_logger().warning(f'skipped a message: {error}')
                 return
-            for stamp_ns, parts in assembler.add(step_part.part, value, stamp_ns):
+            for stamp_ns, parts in completed:
                 on_step(stamp_ns, parts)
         return receive
 
