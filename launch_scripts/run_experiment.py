@@ -2,7 +2,7 @@
 """Run one session over ROS 2: sim, controller, reward node and conductor as processes.
 
   run_experiment.py --method S4 --scenario 1 --seed 0 [--learn K] [--test T]
-                    [--out DIR] [--record FILE.mcap] [--isolated]
+                    [--out DIR] [--record FILE.mcap] [--isolated] [--realtime-priority PRIO]
 
 Writes DIR/result.json (the same as `snn-nav run`) and DIR/agent.npz; exits non-zero,
 naming the node, if any node dies. See snn_nav/launch.py and README "Running over ROS 2".

@@ -89,7 +89,7 @@ class SimNode(BaseNode):
         self.clock_pub = self.create_publisher(Clock, m.CLOCK, m.STREAM_QOS)
         map_pub = self.create_publisher(String, m.SCENARIO_MAP, m.LATCHED_QOS)
         map_pub.publish(m.text_cdr(Path(self.scenario.source).read_text()))
-        self.create_subscription(Twist, m.CMD_VEL, self._on_command, m.STREAM_QOS)
+        self.create_subscription(Twist, m.CMD_VEL, self._on_command, m.STREAM_QOS, raw=True)
         self.create_service(Trigger, m.RESET_SERVICE, self._on_reset)
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._parameters_set)
@@ -165,10 +165,15 @@ class SimNode(BaseNode):
             self._publish_current()
 
     # --- inputs -------------------------------------------------------------------------
-    def _on_command(self, twist):
-        theta_deg = m.theta_from_angular_z(twist.angular.z, self.period_s)
+    def _on_command(self, data):
+        try:
+            angular_z = m.angular_z_from_cdr(data)
+        except ValueError as error:
+            self.get_logger().warning(f'ignored a command: {error}')
+            return
+        theta_deg = m.theta_from_angular_z(angular_z, self.period_s)
         if not math.isfinite(theta_deg):
-            self.get_logger().warning(f'ignored a command with angular.z={twist.angular.z}')
+            self.get_logger().warning(f'ignored a command with angular.z={angular_z}')
             return
         if self.params['mode'] == 'realtime':
             self.latest_command = (theta_deg, self.get_clock().now().nanoseconds)

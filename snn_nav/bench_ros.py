@@ -7,6 +7,9 @@ last outcome, so start-up, JIT warm-up in the nodes and discovery are excluded).
 The ratio ROS / in-process is the overhead of lockstep over DDS (target <= 1.5); the
 in-process time is the mean of one run before and one after the ROS run.
 Both runs must give the same result.json, or the figure means nothing.
+It is measured twice: with normal scheduling, and with both sides under SCHED_FIFO
+(the launcher's --realtime-priority, the bench's own process for the in-process runs)
+where that is permitted.
 """
 import json
 import os
@@ -17,9 +20,11 @@ import time
 from pathlib import Path
 
 from snn_nav.experiment import Session
+from snn_nav.launch import realtime_scheduling
 
 METHOD, SCENARIO, SEED = 'S4', '1', 0
 N_LEARN, N_TEST = 5, 5
+REALTIME_PRIORITY = 10
 
 
 def in_process_s():
@@ -31,11 +36,12 @@ def in_process_s():
     return time.perf_counter() - start, result
 
 
-def ros_s(out_dir):
+def ros_s(out_dir, priority):
     """(session_wall_s of the ROS stack, result) from one launcher run."""
     argv = [sys.executable, '-m', 'snn_nav.launch', '--isolated', '--method', METHOD,
             '--scenario', SCENARIO, '--seed', str(SEED), '--learn', str(N_LEARN),
-            '--test', str(N_TEST), '--out', str(out_dir)]
+            '--test', str(N_TEST), '--out', str(out_dir),
+            '--realtime-priority', str(priority)]
     run = subprocess.run(argv, capture_output=True, text=True)
     if run.returncode != 0:
         raise RuntimeError(f'the ROS stack failed (exit {run.returncode}):\n{run.stderr[-3000:]}')
@@ -43,16 +49,21 @@ def ros_s(out_dir):
     return timing['session_wall_s'], json.loads((Path(out_dir) / 'result.json').read_text())
 
 
-def measure():
+def measure(priority=0):
     """In process before and after the ROS run (their mean), so drifting load on a
-    shared machine biases neither side."""
-    before_s, result = in_process_s()
+    shared machine biases neither side; both under SCHED_FIFO at `priority` (0: as the
+    process is). None where that scheduling is not permitted."""
+    with realtime_scheduling(priority) as realtime:
+        if priority and not realtime:
+            return None
+        before_s, result = in_process_s()
     with tempfile.TemporaryDirectory() as out_dir:
-        ros_wall_s, ros_result = ros_s(out_dir)
-    after_s, _ = in_process_s()
+        ros_wall_s, ros_result = ros_s(out_dir, priority)
+    with realtime_scheduling(priority):
+        after_s, _ = in_process_s()
     in_process_wall_s = (before_s + after_s) / 2.0
     steps = sum(trial['steps'] for trial in result['trials'])
-    return {'method': METHOD, 'scenario': SCENARIO, 'seed': SEED, 'trials': N_LEARN + N_TEST,
+    return {'scheduling': f'SCHED_FIFO {priority}' if priority else 'normal', 'method': METHOD, 'scenario': SCENARIO, 'seed': SEED, 'trials': N_LEARN + N_TEST,
             'steps': steps, 'in_process_s': in_process_wall_s, 'ros_s': ros_wall_s,
             'ros_over_in_process': ros_wall_s / in_process_wall_s,
             'ros_ms_per_step_overhead': 1e3 * (ros_wall_s - in_process_wall_s) / steps,
@@ -61,16 +72,18 @@ def measure():
 
 
 def cli_bench_ros(args):
-    figures = measure()
-    print(f'{METHOD} scenario {SCENARIO} seed {SEED}: {figures["trials"]} trials, '
-          f'{figures["steps"]} steps')
-    print(f'  in process     {figures["in_process_s"]:8.2f} s')
-    print(f'  over ROS 2     {figures["ros_s"]:8.2f} s   (start-up excluded)')
-    print(f'  ROS / in-process = {figures["ros_over_in_process"]:.2f} (target <= 1.5); '
-          f'{figures["ros_ms_per_step_overhead"]:.2f} ms per step over DDS; '
-          f'same result.json: {figures["same_result"]}')
-    print(f'  (load average {figures["load_average_1min"]:.1f} on {figures["cpus"]} CPUs: '
+    runs = [figures for figures in (measure(), measure(REALTIME_PRIORITY)) if figures]
+    print(f'{METHOD} scenario {SCENARIO} seed {SEED}: {runs[0]["trials"]} trials, '
+          f'{runs[0]["steps"]} steps')
+    for figures in runs:
+        print(f'  {figures["scheduling"]} scheduling, both sides:')
+        print(f'    in process     {figures["in_process_s"]:8.2f} s')
+        print(f'    over ROS 2     {figures["ros_s"]:8.2f} s   (start-up excluded)')
+        print(f'    ROS / in-process = {figures["ros_over_in_process"]:.2f} (target <= 1.5); '
+              f'{figures["ros_ms_per_step_overhead"]:.2f} ms per step over DDS; '
+              f'same result.json: {figures["same_result"]}')
+    print(f'  (load average {runs[-1]["load_average_1min"]:.1f} on {runs[-1]["cpus"]} CPUs: '
           'the ROS stack is 4 processes, so a busy machine inflates the ratio)')
     if args.json:
-        Path(args.json).write_text(json.dumps(figures, indent=2))
-    return 0 if figures['same_result'] else 1
+        Path(args.json).write_text(json.dumps(runs, indent=2))
+    return 0 if all(figures['same_result'] for figures in runs) else 1

@@ -6,8 +6,12 @@ lifetimes: when the conductor finishes, the rest is stopped (SIGINT, then SIGTER
 then SIGKILL, each after a grace period) and its exit code returned; when any other
 node dies first, the rest is stopped and the launcher exits non-zero naming it.
 --isolated re-runs the whole stack in a fresh loopback-only network namespace.
+--realtime-priority runs the stack under SCHED_FIFO, as real-time ROS 2 control loops
+run: on a machine with fewer cores than nodes, a node woken by a message then waits
+for a free core instead of preempting the sim in the middle of its step's publishes.
 """
 import argparse
+import contextlib
 import ctypes
 import os
 import signal
@@ -137,6 +141,33 @@ def _die_with_launcher():
         pass
 
 
+@contextlib.contextmanager
+def realtime_scheduling(priority):
+    """Run the block with this process (and every process it starts) under SCHED_FIFO
+    at `priority` (0: as it is); yields whether it is. Not permitted here: a warning,
+    and normal scheduling."""
+    if not priority:
+        yield False
+        return
+    low, high = os.sched_get_priority_min(os.SCHED_FIFO), os.sched_get_priority_max(os.SCHED_FIFO)
+    if not low <= priority <= high:
+        raise SystemExit(f'run_experiment: --realtime-priority must be {low}..{high} '
+                         f'(or 0: normal scheduling), got {priority}')
+    policy, param = os.sched_getscheduler(0), os.sched_getparam(0)
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except PermissionError:
+        print(f'run_experiment: --realtime-priority {priority} is not permitted here (it '
+              'needs root, CAP_SYS_NICE or an rtprio limit); running with normal scheduling',
+              file=sys.stderr)
+        yield False
+        return
+    try:
+        yield True
+    finally:
+        os.sched_setscheduler(0, policy, param)
+
+
 def wait_for_end(processes, finisher):
     """Block until `finisher` exits 0 (-> 0) or any node exits otherwise (-> non-zero)."""
     while True:
@@ -208,6 +239,9 @@ def build_parser():
                         help='sim time of one control step (s)')
     parser.add_argument('--reward-latency-s', type=float, default=0.0,
                         help='delay the reward node adds per step (lockstep fault injection)')
+    parser.add_argument('--realtime-priority', type=int, default=0, metavar='PRIO',
+                        help='run every node under SCHED_FIFO at PRIO (needs root or an '
+                        'rtprio limit; 0, the default: normal scheduling)')
     return parser
 
 
@@ -220,7 +254,8 @@ def main(argv=None):
         return run_forwarding_signals(isolation.isolated_command(inner), isolation.isolated_env())
     Path(args.out).mkdir(parents=True, exist_ok=True)
     (Path(args.out) / 'agent.npz').unlink(missing_ok=True)
-    return supervise(stack_commands(args))
+    with realtime_scheduling(args.realtime_priority):
+        return supervise(stack_commands(args))
 
 
 if __name__ == '__main__':

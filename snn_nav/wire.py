@@ -26,7 +26,7 @@ from std_msgs.msg import Float32MultiArray, Float64MultiArray
 
 from sim_node.observation import (PX_PER_M, TARGET_RANGE_PX, ULTRASONIC_BEARINGS_DEG,
                                   ULTRASONIC_RANGE_PX, Observation)
-from snn_nav.cdr import CdrReader, CdrWriter, leading_stamp_ns
+from snn_nav.cdr import HEADER_BYTES, CdrReader, CdrWriter, leading_stamp_ns
 from snn_nav.lockstep import StepAssembler
 from snn_nav.rewards import GROUP_NAMES, OUTCOMES
 from snn_nav.scan_sectors import reduce_scan
@@ -134,10 +134,15 @@ def bearing_from_cdr(data, topic=TARGET_ANGLE):
     return _finite_float32(z, what, 'vector.z')
 
 
+FLOAT32_MAX = float(np.finfo(np.float32).max)
+
+
 def _finite_float32(value, what, field):
     """`value` as the float32 reading the network takes, which must be finite: NaN
     (REP 117: no valid measurement), infinities and values beyond float32 are refused
     here, naming the message, rather than deep in the agent."""
+    if math.isfinite(value) and abs(value) <= FLOAT32_MAX:
+        return np.float32(value)          # no overflow: it rounds to a finite float32
     with np.errstate(over='ignore'):
         reading = np.float32(value)
     if not np.isfinite(reading):
@@ -155,6 +160,14 @@ def twist_cdr(theta_deg, speed_m_s, period_s):
     """The geometry_msgs/Twist of one control step: forward speed and yaw rate."""
     angular_z = angular_z_from_theta(float(theta_deg), period_s)
     return CdrWriter().float64s(float(speed_m_s), 0.0, 0.0, 0.0, 0.0, angular_z).bytes()
+
+
+def angular_z_from_cdr(data, topic=CMD_VEL):
+    """angular.z (rad/s) of a serialized geometry_msgs/Twist: the steering of a step
+    (linear.x is the robot's constant speed, which the world fixes)."""
+    _, _, _, _, _, angular_z = CdrReader(data, f'geometry_msgs/Twist on {topic}').float64s(
+        6, 'linear, angular')
+    return angular_z
 
 
 def theta_from_angular_z(angular_z, period_s):
@@ -354,14 +367,18 @@ def labelled_array_from_cdr(data, labels, topic, message_type=Float32MultiArray)
     labels are exactly `labels`, one value each."""
     what = f'std_msgs/{message_type.__name__} on {topic}'
     reader = CdrReader(data, what)
-    got = []
-    for _ in range(reader.count('layout.dim')):
-        got.append(reader.string('layout.dim[].label'))
-        reader.skip(2, 4, 'layout.dim[].size, stride')
-    if tuple(got) != tuple(labels):
-        raise ValueError(f'{what}: array labels {tuple(got)} are not the expected '
-                         f'{tuple(labels)}')
-    reader.uint32('layout.data_offset')
+    layout = _layout_cdr(tuple(labels))
+    if data[HEADER_BYTES:HEADER_BYTES + len(layout)] == layout:
+        reader.offset += len(layout)      # the layout its writer writes: nothing to check
+    else:
+        got = []
+        for _ in range(reader.count('layout.dim')):
+            got.append(reader.string('layout.dim[].label'))
+            reader.skip(2, 4, 'layout.dim[].size, stride')
+        if tuple(got) != tuple(labels):
+            raise ValueError(f'{what}: array labels {tuple(got)} are not the expected '
+                             f'{tuple(labels)}')
+        reader.uint32('layout.data_offset')
     values = _ARRAY_DATA[message_type](reader, 'data').astype(np.float64)
     if values.size != len(labels):
         raise ValueError(f'{what}: {values.size} values for {len(labels)} labels')

@@ -82,6 +82,10 @@ def test_target_readings_that_are_not_finite_are_refused_naming_the_field():
         m.distance_from_cdr(m.distance_cdr(math.nan, 0))
     with pytest.raises(ValueError, match='Vector3Stamped on /target/angle: vector.z is inf'):
         m.bearing_from_cdr(m.angle_cdr(1e300, 0))          # beyond float32: inf
+    largest = float(np.finfo(np.float32).max)
+    assert m.bearing_from_cdr(m.angle_cdr(largest, 0)) == np.float32(largest)
+    just_beyond = math.nextafter(largest, math.inf)         # still rounds to float32 max
+    assert m.bearing_from_cdr(m.angle_cdr(just_beyond, 0)) == np.float32(largest)
 
 
 def test_rclpy_reads_the_range_angle_and_clock_builders_as_their_fields_say():
@@ -102,8 +106,17 @@ def test_rclpy_reads_the_range_angle_and_clock_builders_as_their_fields_say():
 @given(st.integers(-180_000_000, 180_000_000).map(lambda i: i / 1e6),
        st.sampled_from([1.0, 0.5, 0.1, 0.3, 2.0]))
 def test_theta_of_up_to_15_digits_survives_twist_exactly(theta_deg, period_s):
-    twist = decoded(m.twist_cdr(theta_deg, 0.15, period_s), Twist)
-    assert m.theta_from_angular_z(twist.angular.z, period_s) == theta_deg
+    data = m.twist_cdr(theta_deg, 0.15, period_s)
+    twist = decoded(data, Twist)
+    assert m.angular_z_from_cdr(data) == twist.angular.z
+    assert m.theta_from_angular_z(m.angular_z_from_cdr(data), period_s) == theta_deg
+
+
+@given(st.floats(allow_nan=False), st.floats(allow_nan=False))
+def test_the_command_reader_reads_angular_z_of_any_twist(linear_x, angular_z):
+    twist = Twist()
+    twist.linear.x, twist.angular.z = linear_x, angular_z
+    assert m.angular_z_from_cdr(serialize_message(twist)) == angular_z
 
 
 @given(st.floats(-180.0, 180.0).filter(lambda t: t == 0.0 or abs(t) > 1e-300),
@@ -217,6 +230,7 @@ def every_reader_and_its_message():
             (m.trial_event_from_cdr, m.trial_event_cdr(m.TrialEvent(1, 2, 'running'), 5)),
             (m.odometry_from_cdr, m.odom_cdr((1.0, 2.0, 0.0), 3.0, 0.15, 1.0, 5)),
             (m.rewards_from_cdr, m.reward_cdr(np.arange(12.0))),
+            (m.angular_z_from_cdr, m.twist_cdr(12.5, 0.15, 1.0)),
             (lambda data: m.text_from_cdr(data, m.SCENARIO_MAP), m.text_cdr('scenario'))]
 
 

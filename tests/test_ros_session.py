@@ -59,6 +59,41 @@ def test_ros_session_follows_the_in_process_trajectory(ros_domain, spawn, tmp_pa
     assert json.loads((out / 'timing.json').read_text())['session_wall_s'] > 0
 
 
+def test_the_realtime_launcher_runs_every_node_under_sched_fifo_to_the_same_result(
+        ros_domain, spawn, tmp_path):
+    """--realtime-priority puts every node under SCHED_FIFO (where that is not permitted,
+    the launcher says so and runs them normally); the session is the same either way."""
+    out = tmp_path / 'ros'
+    process = spawn(launcher('S4', out, '--realtime-priority', '10', learn=1, test=1,
+                             step_limit=SHORT_STEP_LIMIT),
+                    stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    lines, policies = [], {}
+    for line in process.stderr:
+        lines.append(line)
+        started = re.search(r'started (\w+) \(pid (\d+)\)', line)
+        if started:
+            policies[started.group(1)] = os.sched_getscheduler(int(started.group(2)))
+        if len(policies) == 4:
+            break
+    rest = process.stderr.read()
+    process.wait(timeout=240)
+    log = ''.join(lines) + rest
+    assert process.returncode == 0, log
+    permitted = 'is not permitted here' not in log
+    expected_policy = os.SCHED_FIFO if permitted else os.SCHED_OTHER
+    assert policies == dict.fromkeys(('sim', 'snn_controller', 'conductor', 'reward'),
+                                     expected_policy), log
+    assert json.loads((out / 'result.json').read_text()) == in_process(
+        'S4', 1, 1, SHORT_STEP_LIMIT, tmp_path)
+
+
+def test_a_realtime_priority_out_of_range_is_refused_naming_it(tmp_path):
+    run = subprocess.run(launcher('Q', tmp_path, '--realtime-priority', '100'),
+                         capture_output=True, text=True, timeout=60)
+    assert run.returncode != 0
+    assert '--realtime-priority must be 1..99 (or 0: normal scheduling), got 100' in run.stderr
+
+
 def test_a_dead_node_stops_the_stack_and_is_named(ros_domain, spawn, tmp_path):
     process = spawn(launcher('Q', tmp_path / 'ros', learn=100000, test=0),
                     stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
