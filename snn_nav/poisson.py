@@ -37,10 +37,17 @@ def _spike_times_from_gaps(exponentials, offsets, inv_lambda, start, n_steps, ti
 
 
 @njit(cache=True)
-def _csr_by_step(times, offsets, owners, n_steps):
-    """Counting sort of the valid (>= 0) times, neuron by neuron, into CSR by step."""
+def _csr_by_step(times, offsets, owners, n_steps, more_times, more_offsets, more_of):
+    """Counting sort of the valid (>= 0) times, neuron by neuron, into CSR by step.
+
+    Neuron a's times are its block of `times`, then, if more_of[a] = k >= 0, block k of
+    `more_times` (the draws it needed beyond its first block).
+    """
     ptr = np.zeros(n_steps + 1, dtype=np.int64)
     for t in times:
+        if t >= 0:
+            ptr[t + 1] += 1
+    for t in more_times:
         if t >= 0:
             ptr[t + 1] += 1
     for s in range(n_steps):
@@ -53,6 +60,13 @@ def _csr_by_step(times, offsets, owners, n_steps):
             if t >= 0:
                 out[fill[t]] = owners[a]
                 fill[t] += 1
+        k = more_of[a]
+        if k >= 0:
+            for c in range(more_offsets[k], more_offsets[k + 1]):
+                t = more_times[c]
+                if t >= 0:
+                    out[fill[t]] = owners[a]
+                    fill[t] += 1
     return ptr, out
 
 
@@ -79,6 +93,10 @@ def _plan(rates_bytes, n_steps, dt_ms, margin):
     return _Plan(p, n_steps)
 
 
+_NO_TIMES = np.empty(0, dtype=np.int64)      # no neuron needed more draws
+_NO_BLOCKS = np.zeros(1, dtype=np.int64)
+
+
 def poisson_spikes(rates_hz, n_steps, dt_ms, rng):
     """CSR spike train (ptr, neurons) of independent Bernoulli(rate * dt) neurons."""
     rates_hz = np.ascontiguousarray(rates_hz, dtype=np.float64)
@@ -90,23 +108,14 @@ def poisson_spikes(rates_hz, n_steps, dt_ms, rng):
     last = _spike_times_from_gaps(rng.standard_exponential(plan.offsets[-1]), plan.offsets,
                                   plan.inv_lambda, start, n_steps, times)
     pending = np.flatnonzero(last < n_steps)
+    more_of = np.full(plan.active.size, -1, dtype=np.int64)
     if pending.size == 0:
-        return _csr_by_step(times, plan.offsets, plan.active, n_steps)
+        return _csr_by_step(times, plan.offsets, plan.active, n_steps, _NO_TIMES, _NO_BLOCKS,
+                            more_of)
     # A few neurons outran their block: one more each, that cannot run out.
-    more_sizes = np.full(pending.size, n_steps, dtype=np.int64)
+    more_offsets = np.arange(pending.size + 1, dtype=np.int64) * n_steps
     more = np.full(pending.size * n_steps, -1, dtype=np.int64)
-    _spike_times_from_gaps(rng.standard_exponential(more.size), np.r_[0, np.cumsum(more_sizes)],
+    _spike_times_from_gaps(rng.standard_exponential(more.size), more_offsets,
                            plan.inv_lambda[pending], last[pending], n_steps, more)
-    times, sizes = _interleave(times, plan.sizes, more, more_sizes, pending)
-    return _csr_by_step(times, np.r_[0, np.cumsum(sizes)], plan.active, n_steps)
-
-
-def _interleave(times, sizes, more, more_sizes, pending):
-    """Append each pending neuron's extra block right after its first one."""
-    pieces = np.split(times, np.cumsum(sizes)[:-1])
-    extra = np.split(more, np.cumsum(more_sizes)[:-1])
-    sizes = sizes.copy()
-    for k, a in enumerate(pending):
-        pieces[a] = np.r_[pieces[a], extra[k]]
-        sizes[a] += more_sizes[k]
-    return np.concatenate(pieces), sizes
+    more_of[pending] = np.arange(pending.size)
+    return _csr_by_step(times, plan.offsets, plan.active, n_steps, more, more_offsets, more_of)
