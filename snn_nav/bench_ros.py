@@ -63,7 +63,8 @@ def measure(priority=0):
         after_s, _ = in_process_s()
     in_process_wall_s = (before_s + after_s) / 2.0
     steps = sum(trial['steps'] for trial in result['trials'])
-    return {'scheduling': f'SCHED_FIFO {priority}' if priority else 'normal', 'method': METHOD, 'scenario': SCENARIO, 'seed': SEED, 'trials': N_LEARN + N_TEST,
+    return {'scheduling': f'SCHED_FIFO {priority}' if priority else 'normal',
+            'method': METHOD, 'scenario': SCENARIO, 'seed': SEED, 'trials': N_LEARN + N_TEST,
             'steps': steps, 'in_process_s': in_process_wall_s, 'ros_s': ros_wall_s,
             'ros_over_in_process': ros_wall_s / in_process_wall_s,
             'ros_ms_per_step_overhead': 1e3 * (ros_wall_s - in_process_wall_s) / steps,
@@ -73,6 +74,8 @@ def measure(priority=0):
 
 def cli_bench_ros(args):
     runs = [figures for figures in (measure(), measure(REALTIME_PRIORITY)) if figures]
+    if len(runs) == 1:
+        print(f'(SCHED_FIFO {REALTIME_PRIORITY} not permitted: normal scheduling only)')
     print(f'{METHOD} scenario {SCENARIO} seed {SEED}: {runs[0]["trials"]} trials, '
           f'{runs[0]["steps"]} steps')
     for figures in runs:
