@@ -110,6 +110,26 @@ def test_realtime_watchdog_holds_the_robot_until_commands_come(ros_domain, spawn
         stop_cleanly([sim])
 
 
+def test_a_malformed_command_is_ignored_naming_it_and_the_next_one_steps(ros_domain, spawn,
+                                                                        python):
+    with Probe(ros_domain) as probe:
+        probe.collect(DiagnosticArray, m.TRIAL_OUTCOME, m.STREAM_QOS)
+        cmd = probe.node.create_publisher(Twist, m.CMD_VEL, m.STREAM_QOS)
+        sim = spawn(node(python, 'sim_node.node'), stdout=subprocess.DEVNULL,
+                    stderr=subprocess.PIPE, text=True)
+        probe.spin_until(lambda: probe.received[m.TRIAL_OUTCOME]
+                         and cmd.get_subscription_count(), 60, 'the first step')
+        cmd.publish(m.twist_cdr(0.0, 0.15, 1.0)[:20])           # truncated
+        probe.spin_for(1.0)
+        assert max(e.step for e in steps_of(probe)) == 0 and sim.poll() is None
+        cmd.publish(m.twist_cdr(0.0, 0.15, 1.0))
+        probe.spin_until(lambda: max(e.step for e in steps_of(probe)) == 1, 30, 'step 1')
+        sim.send_signal(signal.SIGINT)
+        _, stderr = sim.communicate(timeout=15)
+        assert sim.returncode == 0, stderr
+        assert 'ignored a command: geometry_msgs/Twist on /cmd_vel: truncated' in stderr
+
+
 def test_bad_parameter_is_named_and_exits_non_zero(python):
     result = subprocess.run(node(python, 'sim_node.node', 'mode:=sideways'),
                             capture_output=True, text=True, timeout=60)
