@@ -1,15 +1,15 @@
 """`snn-nav bench --ros`: what running over ROS costs, side by side with one process.
 
-The same S4 session (scenario 1, seed 0) is played twice: in process
+The same S4 session (scenario 1, seed 0) is played both ways: in process
 (`experiment.Session.run`, construction excluded) and by the launcher's stack in a
 loopback-only namespace (the conductor's session_wall_s: from resuming trial 1 to the
 last outcome, so start-up, JIT warm-up in the nodes and discovery are excluded).
 The ratio ROS / in-process is the overhead of lockstep over DDS (target <= 1.5); the
 in-process time is the mean of one run before and one after the ROS run.
 Both runs must give the same result.json, or the figure means nothing.
-It is measured twice: with normal scheduling, and with both sides under SCHED_FIFO
-(the launcher's --realtime-priority, the bench's own process for the in-process runs)
-where that is permitted.
+All of that is done twice: with normal scheduling, and with both sides under
+SCHED_FIFO (the launcher's --realtime-priority, the bench's own process for the
+in-process runs) where that is permitted; --json writes both figures' dicts as a list.
 """
 import json
 import os
