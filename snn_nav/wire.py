@@ -141,8 +141,8 @@ def _finite_float32(value, what, field):
     """`value` as the float32 reading the network takes, which must be finite: NaN
     (REP 117: no valid measurement), infinities and values beyond float32 are refused
     here, naming the message, rather than deep in the agent."""
-    if math.isfinite(value) and abs(value) <= FLOAT32_MAX:
-        return np.float32(value)          # no overflow: it rounds to a finite float32
+    if abs(value) <= FLOAT32_MAX:         # finite (NaN and inf fail it), and no overflow
+        return np.float32(value)
     with np.errstate(over='ignore'):
         reading = np.float32(value)
     if not np.isfinite(reading):

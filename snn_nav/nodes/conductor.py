@@ -131,15 +131,14 @@ class ConductorNode(BaseNode):
         recorder = self.params['recorder']
         if not recorder:
             return True
-        reward = [] if self.method == 'Q' else [m.REWARD]
-        topics = [m.ULTRASONIC, m.TARGET_DISTANCE, m.TARGET_ANGLE, m.ODOM, m.CLOCK,
-                  m.TRIAL_OUTCOME, m.CMD_VEL] + reward
+        # Step 0's stamped messages (what the paused sim republishes), and the reward.
+        step_0 = {part.topic for part in m.STEP_PARTS + m.TRIAL_RECORD_PARTS}
+        if self.method != 'Q':
+            step_0.add(m.REWARD)
         subscribed = all(any(info.node_name == recorder
                              for info in self.get_subscriptions_info_by_topic(topic))
-                         for topic in topics)
-        republished = [m.ULTRASONIC, m.TARGET_DISTANCE, m.TARGET_ANGLE, m.ODOM,
-                       m.TRIAL_OUTCOME] + reward
-        return subscribed and set(republished) <= self.recorded_topics
+                         for topic in step_0 | {m.CLOCK, m.CMD_VEL})
+        return subscribed and step_0 <= self.recorded_topics
 
     def _check_schedule(self, future):
         schedule = future.result().values[0].string_value
