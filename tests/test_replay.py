@@ -9,11 +9,12 @@ import pytest
 from rclpy.serialization import deserialize_message
 
 from recorded_run import write_run_bag
+from ros_probe import Probe
 from snn_nav.bag_reader import read_bag
 from snn_nav.cli import main as snn_nav
 from snn_nav.mcap_schema import message_class
 from snn_nav.nodes.player import recorded_qos
-from snn_nav.replay import playback
+from snn_nav.replay import CLOCK_TYPE, playback
 from test_recorder import recorder_argv, wait_for_messages
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -98,3 +99,24 @@ def test_a_recorder_sees_the_run_again(tmp_path, run_bag, ros_domain, spawn):
             [msg.log_time_ns for msg in run_bag.of(topic)]
     assert [msg.log_time_ns for msg in again.of('/clock')] == clocks
     assert 'transient_local' in again.offered_qos['/scenario/map']
+
+
+def test_the_generated_clock_waits_for_its_subscriber_too(run_bag, ros_domain, spawn):
+    """A subscriber that finds /clock after the bag's topics still gets every tick.
+
+    A recorder subscribes to each topic as it discovers it, so /clock can be the last.
+    """
+    with Probe(ros_domain) as probe:
+        for topic, type_name in run_bag.topics.items():
+            probe.collect(message_class(type_name), topic,
+                          recorded_qos(run_bag.offered_qos[topic]))
+        spawn([sys.executable, '-m', 'snn_nav.cli', 'replay', str(run_bag.path),
+               '--rate', '10', '--wait-s', '20'], cwd=ROOT, env=dict(os.environ))
+        probe.spin_until(lambda: all(probe.node.count_publishers(topic) > 0
+                                     for topic in run_bag.topics), 20, 'the replay')
+        probe.spin_for(1.0)                 # longer than the whole replay at 10x
+        probe.collect(message_class(CLOCK_TYPE), '/clock', recorded_qos(''))
+        probe.spin_until(lambda: len(probe.received['/clock']) == 8, 20, '8 /clock ticks')
+        probe.spin_until(lambda: len(probe.received['/odom']) == len(run_bag.of('/odom')),
+                         20, 'every /odom message')
+    assert [msg.clock.sec for msg in probe.received['/clock']] == list(range(8))

@@ -68,13 +68,22 @@ class PlayerNode(Node):
             for topic, type_name in topics.items()}
         self.clock_pub = None
         if CLOCK_TOPIC not in bag.topics:
-            self.clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, 10)
+            self.clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, recorded_qos(''))
         self.played = 0
 
+    def all_publishers(self):
+        """The replayed topics' publishers and the generated /clock's, if any."""
+        return [*self.publishers_by_topic.values(), *filter(None, [self.clock_pub])]
+
     def wait_for_subscribers(self, timeout_s):
+        """Wait until every publisher, /clock included, has a subscriber.
+
+        A recorder subscribes to each topic as it discovers it: /clock's first ticks are
+        lost if it is played before the recorder has found it too.
+        """
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline and any(
-                pub.get_subscription_count() == 0 for pub in self.publishers_by_topic.values()):
+                pub.get_subscription_count() == 0 for pub in self.all_publishers()):
             time.sleep(POLL_S)
 
     def play(self, plan):
@@ -86,7 +95,7 @@ class PlayerNode(Node):
                 self.clock_pub.publish(clock_cdr(item.clock_ns))
             self.publishers_by_topic[item.message.topic].publish(item.message.data)
             self.played += 1
-        for pub in self.publishers_by_topic.values():
+        for pub in self.all_publishers():
             pub.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT_S))
 
 
