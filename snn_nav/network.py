@@ -89,14 +89,14 @@ def initial_magnitudes(layout, rng):
     return m_ih, m_ho
 
 
-def signed_weights(layout, m_ih, m_ho):
-    """w = s_pre * m (mV) for both projections: Dale's law, the sign set by the presynaptic type."""
-    return layout.sign_input[:, None] * m_ih, layout.sign_hidden[:, None] * m_ho
+def signed_weights(sign_pre, m):
+    """w = s_pre * m (mV) of a projection [pre, post]: Dale's law, the sign set by the
+    presynaptic type."""
+    return np.asarray(sign_pre, dtype=np.float64)[:, None] * m
 
 
-def weight_groups(layout, m_ih, m_ho):
+def weight_groups(layout, w_ih, w_ho):
     """{group name: signed weights (mV)} of every synapse group, copies."""
-    w_ih, w_ho = signed_weights(layout, m_ih, m_ho)
     groups = {}
     for index, name in enumerate(GROUP_NAMES):
         values = np.r_[w_ih[layout.group_ih == index], w_ho[layout.group_ho == index]]

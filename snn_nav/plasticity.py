@@ -32,6 +32,8 @@ import math
 import numpy as np
 from numba import njit
 
+from snn_nav.network import signed_weights
+
 
 class TraceConstants:
     """The per-step numbers of PlasticityConfig at step dt_ms."""
@@ -246,7 +248,7 @@ class RewardedProjection:
         self.sign_pre = np.ascontiguousarray(sign_pre, dtype=np.float64)
         self.bound = np.ascontiguousarray(bound, dtype=np.float64)
         self.runs = group_runs(group)
-        self.w = self.sign_pre[:, None] * m
+        self.w = signed_weights(self.sign_pre, m)
 
     def apply_reward(self, integral, per_group_reward, gamma, rule):
         """Update m in place by rule 'additive' or 'multiplicative', clip, refresh w.

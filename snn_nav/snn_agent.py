@@ -188,7 +188,7 @@ class SNNAgent:
 
     def weight_groups(self):
         """{synapse group: signed weights in mV}, copies (for figures)."""
-        return weight_groups(self.layout, self.m_ih, self.m_ho)
+        return weight_groups(self.layout, self.w_ih, self.w_ho)
 
     def _apply(self, reward, integral_ih, integral_ho):
         """The rule on both projections; a zero reward changes nothing, so it is skipped."""

@@ -48,7 +48,7 @@ def test_initial_weights_obey_dale_and_bounds(method):
     assert np.all((m_ho >= 0) & (m_ho <= layout.bound_ho_mv))
     # Uniform in [0, bound]: the mean is bound / 2 (44k draws: within 1%).
     assert (m_ih / layout.bound_ih_mv).mean() == pytest.approx(0.5, abs=0.01)
-    w_ih, w_ho = signed_weights(layout, m_ih, m_ho)
+    w_ih, w_ho = signed_weights(layout.sign_input, m_ih), signed_weights(layout.sign_hidden, m_ho)
     assert np.all(w_ih[layout.sign_input > 0] >= 0) and np.all(w_ih[layout.sign_input < 0] <= 0)
     assert np.all(w_ho[layout.sign_hidden > 0] >= 0) and np.all(w_ho[layout.sign_hidden < 0] <= 0)
 
