@@ -254,7 +254,8 @@ def cli_analyze(args):
     print(f'{len(phases)} trials ({phases.count("learning")} learning, '
           f'{phases.count("testing")} testing) in {scenario.name}')
     print(f'SR learning {percent_text(summary["sr_learning"])}, testing '
-          f'{percent_text(summary["sr_testing"])}; N_mv learning {_number(summary["nmv_learning"])}'
-          f', testing {_number(summary["nmv_testing"])}')
+          f'{percent_text(summary["sr_testing"])}; '
+          f'N_mv learning {_number(summary["nmv_learning"])}, '
+          f'testing {_number(summary["nmv_testing"])}')
     print('wrote ' + ', '.join(str(path) for path in written))
     return 0
