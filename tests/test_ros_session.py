@@ -8,8 +8,14 @@ import time
 
 import numpy as np
 import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.serialization import serialize_message
+from std_msgs.msg import String, UInt32
 
+from ros_probe import Probe
 from snn_nav.experiment import Session
+from snn_nav.launch import build_parser, stack_commands
+from snn_nav.nodes import messages as m
 
 STEP_LIMIT = 25
 SHORT_STEP_LIMIT = 10       # S1-S3: the same plumbing as S4, other networks and rules
@@ -122,14 +128,6 @@ def test_the_clock_starts_only_once_the_controller_has_answered(ros_domain, spaw
     """Without a reward node the SNN controller cannot answer trial 1's first step, so
     the conductor must not resume (no /trial/state, no clock) however long it waits;
     once the reward node joins, the loop goes live and the session runs to its end."""
-    from diagnostic_msgs.msg import DiagnosticArray
-    from rclpy.serialization import serialize_message
-    from std_msgs.msg import String, UInt32
-
-    from ros_probe import Probe
-    from snn_nav.launch import build_parser, stack_commands
-    from snn_nav.nodes import messages as m
-
     args = build_parser().parse_args(['--method', 'S4', '--scenario', '1', '--seed', '3',
                                       '--learn', '1', '--test', '0', '--out', str(tmp_path),
                                       '--step-limit', '4'])
