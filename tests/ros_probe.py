@@ -5,8 +5,20 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 
 
+# Fast DDS 2.14 (Jazzy) can hang destroying a participant while it handles another
+# participant's goodbye: the destroy (rmw destroy_participant, in set_listener) waits for
+# a discovery callback (onReaderDiscovery of a removed endpoint) that is itself blocked
+# on a lock. A process that exits just before the probe does leaves its goodbye in
+# flight, so the probe first lets it be handled.
+SETTLE_S = 0.5
+
+
 class Probe:
-    """rclpy in a private context on `domain_id`; use as a context manager."""
+    """rclpy in a private context on `domain_id`; use as a context manager.
+
+    A test ends (or waits for) the processes it stops inside the block; the probe then
+    spins SETTLE_S before it destroys its node.
+    """
 
     def __init__(self, domain_id, name='probe'):
         self.context = rclpy.Context()
@@ -20,6 +32,7 @@ class Probe:
         return self
 
     def __exit__(self, *exc):
+        self.spin_for(SETTLE_S)
         self.executor.shutdown()
         self.node.destroy_node()
         rclpy.shutdown(context=self.context)

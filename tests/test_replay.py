@@ -110,8 +110,8 @@ def test_the_generated_clock_waits_for_its_subscriber_too(run_bag, ros_domain, s
         for topic, type_name in run_bag.topics.items():
             probe.collect(message_class(type_name), topic,
                           recorded_qos(run_bag.offered_qos[topic]))
-        spawn([sys.executable, '-m', 'snn_nav.cli', 'replay', str(run_bag.path),
-               '--rate', '10', '--wait-s', '20'], cwd=ROOT, env=dict(os.environ))
+        replay = spawn([sys.executable, '-m', 'snn_nav.cli', 'replay', str(run_bag.path),
+                        '--rate', '10', '--wait-s', '20'], cwd=ROOT, env=dict(os.environ))
         probe.spin_until(lambda: all(probe.node.count_publishers(topic) > 0
                                      for topic in run_bag.topics), 20, 'the replay')
         probe.spin_for(1.0)                 # longer than the whole replay at 10x
@@ -119,4 +119,5 @@ def test_the_generated_clock_waits_for_its_subscriber_too(run_bag, ros_domain, s
         probe.spin_until(lambda: len(probe.received['/clock']) == 8, 20, '8 /clock ticks')
         probe.spin_until(lambda: len(probe.received['/odom']) == len(run_bag.of('/odom')),
                          20, 'every /odom message')
+        assert replay.wait(timeout=30) == 0         # it ends on its own: not under the probe
     assert [msg.clock.sec for msg in probe.received['/clock']] == list(range(8))

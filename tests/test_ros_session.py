@@ -138,8 +138,9 @@ def test_the_clock_starts_only_once_the_controller_has_answered(ros_domain, spaw
         probe.collect(DiagnosticArray, m.TRIAL_OUTCOME, m.STREAM_QOS)
         probe.collect(String, m.TRIAL_STATE, m.LATCHED_QOS)
         probe.collect(UInt32, trials_ended, m.LATCHED_QOS)
-        for name in ('sim', 'snn_controller', 'conductor'):
+        for name in ('sim', 'snn_controller'):
             spawn(commands[name], **pipes)
+        conductor = spawn(commands['conductor'], **pipes)
         probe.spin_until(lambda: {'sim', 'snn_controller', 'conductor'}
                          <= set(probe.node.get_node_names()) and probe.received[m.TRIAL_OUTCOME],
                          60, 'the sim, the controller, the conductor and step 0')
@@ -150,6 +151,8 @@ def test_the_clock_starts_only_once_the_controller_has_answered(ros_domain, spaw
         assert steps == {0}
         spawn(commands['reward'], **pipes)               # the loop's last node joins
         probe.spin_until(lambda: (tmp_path / 'result.json').exists(), 60, 'result.json')
+        _, stderr = conductor.communicate(timeout=30)   # it ends on its own: not under the probe
+        assert conductor.returncode == 0, stderr
         assert [msg.data for msg in probe.received[trials_ended]][:1] == [0]
         result = json.loads((tmp_path / 'result.json').read_text())
         assert len(result['trials']) == 1 and result['trials'][0]['steps'] <= 4
