@@ -15,13 +15,16 @@ J_k at times t_k:
 Steps advance time by dt; step s's events happen at t0 + (s + 1) dt, so a window's last
 events land on t1 and count towards the next window.
 
-Both sums are gathered at postsynaptic spikes only, one contiguous row of a [post, pre]
-array per spike, which is what makes a window cheap. A presynaptic spike of j at step s
-adds P-_i(s) to z_ij, and P-_i(s) is P-_i(t0) decayed plus A- decayed from each earlier
-spike of i; summed over j's spikes, that is P-_i(t0) X_j plus, for each spike of i at
-step u, A- F_j(u), where F_j(u) = sum over j's spikes s > u of exp(-(s - u) dt / tau-)
-is a trace of j's *future* spikes, computed in one backward sweep (X_j = F_j(-1)). The
-decayed sum is the same with each spike weighted by exp(-(t1 - t_s) / tau_z) (G_j).
+Both sums are gathered at postsynaptic spikes only, which is what makes a window cheap:
+each step with post spikes gets one row over the pre neurons (the jumps a post spike
+then makes, plus the pre side below), and each post neuron adds its spikes' rows into
+its row of a [post, pre] array, several rows a pass, in the same order as one by one.
+A presynaptic spike of j at step s adds P-_i(s) to z_ij, and P-_i(s) is P-_i(t0)
+decayed plus A- decayed from each earlier spike of i; summed over j's spikes, that is
+P-_i(t0) X_j plus, for each spike of i at step u, A- F_j(u), where F_j(u) = sum over j's
+spikes s > u of exp(-(s - u) dt / tau-) is a trace of j's *future* spikes, computed in
+one backward sweep (X_j = F_j(-1)). The decayed sum is the same with each spike
+weighted by exp(-(t1 - t_s) / tau_z) (G_j).
 
 The rules act on magnitudes m = |w| (w = s m): additive m += gamma r integral(z),
 multiplicative m *= exp(gamma r integral(z)) (eq. 8 integrated exactly over a window
@@ -54,7 +57,8 @@ class EligibilityWorkspace:
     def __init__(self, n_pre, n_post, n_steps):
         self.plain = np.empty((n_post, n_pre))
         self.decayed = np.empty((n_post, n_pre))
-        self.history = np.empty((n_steps, n_pre))
+        self.rows_plain = np.empty((n_steps, n_pre))
+        self.rows_decayed = np.empty((n_steps, n_pre))
         self.history_row = np.empty(n_steps, dtype=np.int64)
         self.integral = np.empty((n_pre, n_post))
 
@@ -65,15 +69,13 @@ class EligibilityWorkspace:
 @njit(cache=True)
 def _accumulate(pre_ptr, pre_neurons, post_ptr, post_neurons, p_plus, p_minus,
                 decay_plus, decay_minus, a_plus, a_minus, tau_z_ms, dt_ms, plain, decayed,
-                history, history_row):
+                rows_plain, rows_decayed, history_row):
     """The window's jumps of z (plain, and decayed to t1) summed into [post, pre] rows.
 
     Advances p_plus and p_minus to t1. Returns (X, X_decayed): the pre-side terms that
     still multiply P-(t0) (see the module docstring).
     """
     n_steps, n_pre = pre_ptr.size - 1, p_plus.size
-    plain[:] = 0.0
-    decayed[:] = 0.0
     history_row[:] = -1
     # Forward: P+ as postsynaptic events read it (after this step's presynaptic spikes).
     n_rows = 0
@@ -83,32 +85,31 @@ def _accumulate(pre_ptr, pre_neurons, post_ptr, post_neurons, p_plus, p_minus,
         for k in range(pre_ptr[s], pre_ptr[s + 1]):
             p_plus[pre_neurons[k]] += a_plus
         if post_ptr[s + 1] > post_ptr[s]:
-            history[n_rows] = p_plus
+            rows_plain[n_rows] = p_plus
             history_row[s] = n_rows
             n_rows += 1
-    # Backward: F and G, the traces of future presynaptic spikes; add at each post spike.
+    # Backward: F and G, the traces of future presynaptic spikes, complete each step's
+    # rows (in place of its P+).
     future = np.zeros(n_pre)
     future_decayed = np.zeros(n_pre)
-    row_plain = np.empty(n_pre)
-    row_decayed = np.empty(n_pre)
     for u in range(n_steps - 1, -1, -1):
         to_end = math.exp(-(n_steps - 1 - u) * dt_ms / tau_z_ms)
         if history_row[u] >= 0:
-            p_hat = history[history_row[u]]
+            row_plain, row_decayed = rows_plain[history_row[u]], rows_decayed[history_row[u]]
             for j in range(n_pre):
-                row_plain[j] = p_hat[j] + a_minus * future[j]
-                row_decayed[j] = p_hat[j] * to_end + a_minus * future_decayed[j]
-            for k in range(post_ptr[u], post_ptr[u + 1]):
-                target_plain, target_decayed = plain[post_neurons[k]], decayed[post_neurons[k]]
-                for j in range(n_pre):
-                    target_plain[j] += row_plain[j]
-                    target_decayed[j] += row_decayed[j]
+                p_hat = row_plain[j]
+                row_plain[j] = p_hat + a_minus * future[j]
+                row_decayed[j] = p_hat * to_end + a_minus * future_decayed[j]
         for k in range(pre_ptr[u], pre_ptr[u + 1]):
             future[pre_neurons[k]] += 1.0
             future_decayed[pre_neurons[k]] += to_end
         for j in range(n_pre):
             future[j] *= decay_minus
             future_decayed[j] *= decay_minus
+    # Each post neuron adds its spikes' rows, latest spike first.
+    neuron_ptr, neuron_rows = _rows_by_neuron(post_ptr, post_neurons, history_row, plain.shape[0])
+    _sum_rows(rows_plain, neuron_ptr, neuron_rows, plain)
+    _sum_rows(rows_decayed, neuron_ptr, neuron_rows, decayed)
     # P- over the window (after X is taken relative to P-(t0) by the caller).
     for s in range(n_steps):
         for i in range(p_minus.size):
@@ -116,6 +117,55 @@ def _accumulate(pre_ptr, pre_neurons, post_ptr, post_neurons, p_plus, p_minus,
         for k in range(post_ptr[s], post_ptr[s + 1]):
             p_minus[post_neurons[k]] += a_minus
     return future, future_decayed
+
+
+@njit(cache=True)
+def _rows_by_neuron(post_ptr, post_neurons, history_row, n_post):
+    """The post spike train regrouped by neuron, as CSR (ptr, history rows), each
+    neuron's spikes from its latest to its earliest."""
+    neuron_ptr = np.zeros(n_post + 1, dtype=np.int64)
+    for k in range(post_neurons.size):
+        neuron_ptr[post_neurons[k] + 1] += 1
+    for i in range(n_post):
+        neuron_ptr[i + 1] += neuron_ptr[i]
+    fill = neuron_ptr[:-1].copy()
+    neuron_rows = np.empty(post_neurons.size, dtype=np.int64)
+    for u in range(post_ptr.size - 2, -1, -1):
+        for k in range(post_ptr[u], post_ptr[u + 1]):
+            neuron_rows[fill[post_neurons[k]]] = history_row[u]
+            fill[post_neurons[k]] += 1
+    return neuron_ptr, neuron_rows
+
+
+@njit(cache=True)
+def _sum_rows(rows, neuron_ptr, neuron_rows, out):
+    """out[i] = the sum of rows[neuron_rows[k]] over neuron i's k, added one by one in
+    order; eight or four rows a pass (the same additions, left to right), so each out
+    row is written once per several rows, not once per row."""
+    for i in range(out.shape[0]):
+        target = out[i]
+        target[:] = 0.0
+        k, end = neuron_ptr[i], neuron_ptr[i + 1]
+        while k + 8 <= end:
+            r0, r1, r2, r3 = rows[neuron_rows[k]], rows[neuron_rows[k + 1]], \
+                rows[neuron_rows[k + 2]], rows[neuron_rows[k + 3]]
+            r4, r5, r6, r7 = rows[neuron_rows[k + 4]], rows[neuron_rows[k + 5]], \
+                rows[neuron_rows[k + 6]], rows[neuron_rows[k + 7]]
+            for j in range(target.size):
+                target[j] = (((((((target[j] + r0[j]) + r1[j]) + r2[j]) + r3[j]) + r4[j])
+                              + r5[j]) + r6[j]) + r7[j]
+            k += 8
+        while k + 4 <= end:
+            r0, r1, r2, r3 = rows[neuron_rows[k]], rows[neuron_rows[k + 1]], \
+                rows[neuron_rows[k + 2]], rows[neuron_rows[k + 3]]
+            for j in range(target.size):
+                target[j] = (((target[j] + r0[j]) + r1[j]) + r2[j]) + r3[j]
+            k += 4
+        while k < end:
+            row = rows[neuron_rows[k]]
+            for j in range(target.size):
+                target[j] += row[j]
+            k += 1
 
 
 @njit(cache=True)
@@ -155,7 +205,7 @@ def eligibility_window(pre_train, post_train, p_plus, p_minus, z, constants, wor
         pre_ptr, pre_neurons, post_ptr, post_neurons, p_plus, p_minus,
         constants.decay_plus, constants.decay_minus, constants.a_plus_mv,
         constants.a_minus_mv, constants.tau_z_ms, constants.dt_ms, workspace.plain,
-        workspace.decayed, workspace.history, workspace.history_row)
+        workspace.decayed, workspace.rows_plain, workspace.rows_decayed, workspace.history_row)
     _close_window(z, workspace.integral, workspace.plain, workspace.decayed, p_minus_start,
                   x_plain, x_decayed, math.exp(-n_steps * constants.dt_ms / constants.tau_z_ms),
                   constants.tau_z_ms)
@@ -208,7 +258,8 @@ def group_runs(group):
 @njit(cache=True)
 def _update(m, w, sign_pre, integral, run_ptr, run_start, run_stop, run_group, per_group,
             bound, gamma, multiplicative):
-    """The rule row by row, then w = sign_pre * m; every pass over a whole row vectorises."""
+    """The rule row by row, then w = sign_pre * m; every pass over a whole row vectorises
+    (the series' range is checked by counting, which vectorises, not by a running max)."""
     n_pre, n_post = m.shape
     x, factor = np.empty(n_post), np.empty(n_post)
     for j in range(n_pre):
@@ -216,25 +267,23 @@ def _update(m, w, sign_pre, integral, run_ptr, run_start, run_stop, run_group, p
         for k in range(run_ptr[j], run_ptr[j + 1]):
             rate = gamma * per_group[run_group[k]]
             for i in range(run_start[k], run_stop[k]):
-                x[i] = rate
-        largest = 0.0
-        for i in range(n_post):
-            x[i] = x[i] * integral_row[i]
-            largest = max(largest, abs(x[i]))
+                x[i] = rate * integral_row[i]
         if multiplicative:
+            n_outside = 0
             for i in range(n_post):
                 factor[i] = _exp_small(x[i])
-            if largest > EXP_SERIES_RADIUS:
+                n_outside += abs(x[i]) > EXP_SERIES_RADIUS
+            if n_outside:
                 for i in range(n_post):
                     if abs(x[i]) > EXP_SERIES_RADIUS:
                         factor[i] = math.exp(x[i])
             for i in range(n_post):
                 m_row[i] = min(max(m_row[i] * factor[i], 0.0), bound_row[i])
+                w_row[i] = sign_pre[j] * m_row[i]
         else:
             for i in range(n_post):
                 m_row[i] = min(max(m_row[i] + x[i], 0.0), bound_row[i])
-        for i in range(n_post):
-            w_row[i] = sign_pre[j] * m_row[i]
+                w_row[i] = sign_pre[j] * m_row[i]
 
 
 class RewardedProjection:

@@ -7,7 +7,7 @@ from spike_trains import train
 
 from snn_nav.config import PlasticityConfig
 from snn_nav.plasticity import EXP_SERIES_RADIUS, RewardedProjection, TraceConstants, _exp_small, \
-    eligibility_window, remaining_integral
+    _sum_rows, eligibility_window, remaining_integral
 
 DT_MS = 1.0
 CFG = PlasticityConfig()
@@ -95,14 +95,15 @@ def dense_reference(pre, post, p_plus, p_minus, z, n_steps):
     return integral
 
 
-def test_event_driven_window_matches_a_dense_step_by_step_integration():
+@pytest.mark.parametrize('post_rate', [0.05, 0.25])    # 0.25: neurons with 8+ spikes
+def test_event_driven_window_matches_a_dense_step_by_step_integration(post_rate):
     rng = np.random.default_rng(5)
     n_pre, n_post, n_steps = 12, 9, 150
     state = [np.zeros(n_pre), np.zeros(n_post), np.zeros((n_pre, n_post))]
     reference = [a.copy() for a in state]
     for _ in range(3):                     # chained windows: traces and z carry over
         pre_raster = rng.random((n_steps, n_pre)) < 0.08
-        post_raster = rng.random((n_steps, n_post)) < 0.05
+        post_raster = rng.random((n_steps, n_post)) < post_rate
         pre = [np.flatnonzero(row) for row in pre_raster]
         post = [np.flatnonzero(row) for row in post_raster]
         integral = eligibility_window(
@@ -114,6 +115,40 @@ def test_event_driven_window_matches_a_dense_step_by_step_integration():
         for got, want in zip(state, reference):
             np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-12)
     assert np.abs(integral).max() > 1.0        # the trains did pair up
+
+
+def test_each_neurons_rows_are_added_one_by_one_in_order():
+    """Bit for bit the sequential sum, whatever the count (passes of 8, 4 and 1 rows):
+    the engine's results are reproducible across its speed-ups only so."""
+    rng = np.random.default_rng(2)
+    rows = rng.standard_normal((40, 7)) * 10.0 ** rng.integers(-8, 8, (40, 7))
+    counts = np.arange(21)
+    neuron_ptr = np.r_[0, np.cumsum(counts)]
+    neuron_rows = rng.integers(0, 40, neuron_ptr[-1])
+    out = np.full((counts.size, 7), np.nan)
+    _sum_rows(rows, neuron_ptr, neuron_rows, out)
+    regrouped_differs = False
+    for i in counts:
+        mine = rows[neuron_rows[neuron_ptr[i]:neuron_ptr[i + 1]]]
+        sequential = np.zeros(7)
+        for row in mine:
+            sequential = sequential + row
+        np.testing.assert_array_equal(out[i], sequential)
+        if i >= 4:
+            regrouped = np.zeros(7) + ((mine[0] + mine[1]) + (mine[2] + mine[3]))
+            for row in mine[4:]:
+                regrouped = regrouped + row
+            regrouped_differs |= not np.array_equal(regrouped, sequential)
+    assert regrouped_differs          # the data can tell a reordered sum from this one
+
+
+def test_multiplicative_rule_is_exp_inside_and_outside_the_series_radius():
+    exponents = np.array([[-0.01, 0.1, EXP_SERIES_RADIUS, 0.2, -3.0, 1e-9]])
+    m = np.full_like(exponents, 1.0)
+    projection = RewardedProjection(m, [1.0], np.zeros(exponents.shape, np.int64),
+                                    np.full_like(exponents, 1e3))
+    projection.apply_reward(exponents, [1.0, 0.0], 1.0, 'multiplicative')
+    np.testing.assert_allclose(m, np.exp(exponents), rtol=2 * np.finfo(float).eps)
 
 
 def test_small_exponent_series_is_exp_within_two_ulp():
