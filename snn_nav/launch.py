@@ -2,9 +2,10 @@
 
 (No `launch` package exists as a wheel.) Each node runs as its own process with its
 parameter file from config/ and the session's values on top. The launcher owns their
-lifetimes: when the conductor finishes, the rest is stopped (SIGINT, then SIGTERM,
-then SIGKILL, each after a grace period) and its exit code returned; when any other
-node dies first, the rest is stopped and the launcher exits non-zero naming it.
+lifetimes: when the conductor finishes, the rest is stopped one node at a time
+(SIGINT, then SIGTERM, then SIGKILL, each after a grace period) and its exit code
+returned; when any other node dies first, the rest is stopped and the launcher exits
+non-zero naming it.
 --isolated re-runs the whole stack in a fresh loopback-only network namespace.
 --realtime-priority runs the stack under SCHED_FIFO, as real-time ROS 2 control loops
 run: on a machine with fewer cores than nodes, a node woken by a message then waits
@@ -34,6 +35,7 @@ PARAMS_FILES = {'sim': 'sim_node.yaml', 'reward': 'reward_node.yaml',
                 'snn_controller': 'snn_controller_node.yaml',
                 'qlearning': 'qlearning_node.yaml', 'conductor': 'conductor_node.yaml'}
 STOP_GRACE_S = 10.0
+GOODBYE_SETTLE_S = 0.1      # for the nodes still up to handle a stopped node's goodbye
 POLL_S = 0.05
 PR_SET_PDEATHSIG = 1        # linux/prctl.h
 
@@ -106,23 +108,33 @@ def stack_commands(args):
 
 
 def stop(processes, names):
-    """SIGINT each running process group, then SIGTERM, then SIGKILL, each after a grace
-    period; returns {name: exit code} of those that were still running."""
-    stopped = [name for name in names if processes[name].poll() is None]
-    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
-        running = [name for name in stopped if processes[name].poll() is None]
-        for name in running:
+    """Stop the running processes one at a time, in `names` order: SIGINT, then SIGTERM,
+    then SIGKILL, each after a grace period; the next one only once this one has exited
+    and the others have had GOODBYE_SETTLE_S to handle its goodbye. Returns {name: exit
+    code} of those that were still running.
+
+    One at a time because a Fast DDS 2.14 participant destroyed while it handles another
+    participant's goodbye can deadlock (DEVELOPERS.md): stopped together, two nodes
+    would each destroy theirs while the other's goodbye comes in.
+    """
+    codes = {}
+    for name in names:
+        process = processes[name]
+        if process.poll() is not None:
+            continue
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
             try:
-                os.killpg(processes[name].pid, sig)
+                os.killpg(process.pid, sig)
             except ProcessLookupError:
                 pass
-        deadline = time.monotonic() + STOP_GRACE_S
-        for name in running:
             try:
-                processes[name].wait(max(0.0, deadline - time.monotonic()))
+                process.wait(STOP_GRACE_S)
+                break
             except subprocess.TimeoutExpired:
                 pass
-    return {name: processes[name].wait() for name in stopped}
+        codes[name] = process.wait()
+        time.sleep(GOODBYE_SETTLE_S)
+    return codes
 
 
 class Stopped(Exception):

@@ -1,0 +1,78 @@
+"""The launcher stops a stack one process at a time, escalating past one that hangs.
+
+Plain processes stand in for nodes (no DDS): each logs when it is told to stop and
+when it exits, so the order is read from the logs, not from timing.
+"""
+import subprocess
+import sys
+import time
+
+import pytest
+
+from snn_nav import launch
+
+STAND_IN = '''
+import signal, sys, time
+log = open(sys.argv[1], 'a', buffering=1)
+def on_signal(number, frame):
+    log.write(f'signal {number} {time.monotonic()}\\n')
+    time.sleep(0.3)                       # a node's shutdown takes a while
+    log.write(f'exit {time.monotonic()}\\n')
+    sys.exit(0)
+signal.signal(signal.SIGINT, signal.SIG_IGN if sys.argv[2] == 'stubborn' else on_signal)
+log.write('ready\\n')
+while True:
+    time.sleep(0.05)
+'''
+
+
+def start_stand_ins(spawn, tmp_path, kinds):
+    processes, logs = {}, {}
+    for name, kind in kinds.items():
+        logs[name] = tmp_path / f'{name}.log'
+        processes[name] = spawn([sys.executable, '-c', STAND_IN, str(logs[name]), kind],
+                                start_new_session=True)
+    deadline = time.monotonic() + 30
+    while not all(log.exists() and 'ready' in log.read_text() for log in logs.values()):
+        assert time.monotonic() < deadline, 'the stand-ins did not start'
+        time.sleep(0.05)
+    return processes, logs
+
+
+def events(log):
+    """[(what, monotonic time)] of a stand-in's log, past its 'ready' line."""
+    return [(line.split()[0], float(line.split()[-1]))
+            for line in log.read_text().splitlines()[1:]]
+
+
+def test_each_node_is_told_to_stop_only_once_the_one_before_has_exited(spawn, tmp_path):
+    processes, logs = start_stand_ins(spawn, tmp_path, {'a': 'node', 'b': 'node', 'c': 'node'})
+    codes = launch.stop(processes, ['a', 'b', 'c'])
+    assert codes == {'a': 0, 'b': 0, 'c': 0}
+    timeline = {name: dict(events(log)) for name, log in logs.items()}
+    assert timeline['a']['exit'] < timeline['b']['signal'] < timeline['b']['exit'] \
+        < timeline['c']['signal']
+
+
+def test_a_node_deaf_to_sigint_gets_sigterm_and_the_next_still_stops(spawn, tmp_path,
+                                                                     monkeypatch):
+    monkeypatch.setattr(launch, 'STOP_GRACE_S', 0.5)
+    processes, logs = start_stand_ins(spawn, tmp_path, {'deaf': 'stubborn', 'next': 'node'})
+    stopped_s = time.monotonic()
+    codes = launch.stop(processes, ['deaf', 'next'])
+    assert codes == {'deaf': -15, 'next': 0}          # SIGTERM's default action ended it
+    (what, told_s), _ = events(logs['next'])
+    assert what == 'signal' and told_s > stopped_s + launch.STOP_GRACE_S
+
+
+def test_a_process_already_gone_is_left_out(spawn, tmp_path):
+    processes, _ = start_stand_ins(spawn, tmp_path, {'gone': 'node', 'up': 'node'})
+    processes['gone'].kill()
+    processes['gone'].wait()
+    assert launch.stop(processes, ['gone', 'up']) == {'up': 0}
+
+
+@pytest.fixture(autouse=True)
+def no_settle_wait(monkeypatch):
+    """The goodbye pause matters to DDS nodes only; the order is what is tested."""
+    monkeypatch.setattr(launch, 'GOODBYE_SETTLE_S', 0.0)
