@@ -46,10 +46,9 @@ def spawn():
         return process
 
     yield start
-    for process in started:
+    for process in started:          # one at a time, as the launcher stops its nodes
         if process.poll() is None:
             process.send_signal(signal.SIGINT)
-    for process in started:
         try:
             process.wait(timeout=10)
         except subprocess.TimeoutExpired:
