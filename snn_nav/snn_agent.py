@@ -183,8 +183,8 @@ class SNNAgent:
     def steering_deg(self, motor_rates_hz):
         """theta = gain * (f_left - f_right), clipped (SPEC 7)."""
         steering = self.cfg.steering
-        theta = steering.gain_deg_per_hz * (motor_rates_hz[0] - motor_rates_hz[1])
-        return float(np.clip(theta, -steering.max_theta_deg, steering.max_theta_deg))
+        theta = float(steering.gain_deg_per_hz * (motor_rates_hz[0] - motor_rates_hz[1]))
+        return min(max(theta, -steering.max_theta_deg), steering.max_theta_deg)
 
     def weight_groups(self):
         """{synapse group: signed weights in mV}, copies (for figures)."""
@@ -229,10 +229,14 @@ class SNNAgent:
         return np.r_[layout.input_group, hidden, 11, 12].astype(np.int64)
 
     def _group_spike_counts(self, window):
-        n_in, n_hid = self.layout.n_input, self.layout.n_hidden
-        neurons = np.r_[window.input_train[1], window.hidden_train[1] + n_in,
-                        window.motor_train[1] + n_in + n_hid]
-        return np.bincount(self._spike_group_of[neurons], minlength=len(SPIKE_GROUP_NAMES))
+        """Spikes per neuron, then per group: counting per neuron first is cheaper than
+        mapping every spike to its group (~25 against ~55 us a window)."""
+        per_neuron = np.concatenate((
+            np.bincount(window.input_train[1], minlength=self.layout.n_input),
+            np.bincount(window.hidden_train[1], minlength=self.layout.n_hidden),
+            np.bincount(window.motor_train[1], minlength=2)))
+        return np.bincount(self._spike_group_of, weights=per_neuron,
+                           minlength=len(SPIKE_GROUP_NAMES)).astype(np.int64)
 
     # -- persistence -------------------------------------------------------------------
     def save(self, path):
