@@ -60,7 +60,9 @@ def lif_step(v, refractory_left, input_mv, decay, v_rest, v_th, v_reset, refract
 def _add_rows(weights, rows, n_rows, out):
     """out = sum of weights[rows[:n_rows]] (the input one step's spikes deliver).
 
-    Rows are added four at a time, so `out` is read and written once per four.
+    Rows are added four at a time, so `out` is read and written once per four
+    (plasticity._sum_rows, alike, adds its rows strictly in order: see there why the
+    two stay apart).
     """
     out[:] = 0.0
     k = 0

@@ -141,7 +141,12 @@ def _rows_by_neuron(post_ptr, post_neurons, history_row, n_post):
 def _sum_rows(rows, neuron_ptr, neuron_rows, out):
     """out[i] = the sum of rows[neuron_rows[k]] over neuron i's k, added one by one in
     order; eight or four rows a pass (the same additions, left to right), so each out
-    row is written once per several rows, not once per row."""
+    row is written once per several rows, not once per row.
+
+    lif._add_rows looks alike but groups each four rows as (r0 + r1) + (r2 + r3): each
+    keeps the rounding its results were first computed with, so neither can take the
+    other's order without changing every result.
+    """
     for i in range(out.shape[0]):
         target = out[i]
         target[:] = 0.0
