@@ -21,19 +21,24 @@ def _spike_times_from_gaps(exponentials, offsets, inv_lambda, start, n_steps, ti
     """Spike times start + cumulative geometric gaps, written into `times` (-1 unused).
 
     Neuron a owns exponentials[offsets[a]:offsets[a + 1]] and the same slots of `times`.
-    Returns each neuron's last time reached; one below n_steps means the neuron used up
-    its draws before the window ended.
+    Returns each neuron's last time reached (one below n_steps means the neuron used up
+    its draws before the window ended) and how many neurons did.
     """
     last = start.copy()
+    n_short = 0
     for a in range(offsets.size - 1):
         t = start[a]
-        for c in range(offsets[a], offsets[a + 1]):
+        c = offsets[a]
+        while c < offsets[a + 1]:
             t += int(math.floor(exponentials[c] * inv_lambda[a])) + 1
             if t >= n_steps:
                 break
             times[c] = t
+            c += 1
+        times[c:offsets[a + 1]] = -1
         last[a] = t
-    return last
+        n_short += t < n_steps
+    return last, n_short
 
 
 @njit(cache=True)
@@ -81,6 +86,9 @@ class _Plan:
         self.sizes = np.maximum(np.ceil(expected + SIGMAS_OF_MARGIN * np.sqrt(expected) + 4),
                                 1).astype(np.int64)
         self.offsets = np.r_[0, np.cumsum(self.sizes)]
+        # -1 per neuron: no time reached yet, no extra block; shared by every window of
+        # this plan, so never written to.
+        self.no_time = np.full(self.active.size, -1, dtype=np.int64)
 
 
 @functools.lru_cache(maxsize=256)
@@ -103,19 +111,19 @@ def poisson_spikes(rates_hz, n_steps, dt_ms, rng):
     plan = _plan(rates_hz.tobytes(), int(n_steps), float(dt_ms), SIGMAS_OF_MARGIN)
     if plan.active.size == 0:
         return np.zeros(n_steps + 1, dtype=np.int64), np.empty(0, dtype=np.int64)
-    start = np.full(plan.active.size, -1, dtype=np.int64)
-    times = np.full(plan.offsets[-1], -1, dtype=np.int64)
-    last = _spike_times_from_gaps(rng.standard_exponential(plan.offsets[-1]), plan.offsets,
-                                  plan.inv_lambda, start, n_steps, times)
-    pending = np.flatnonzero(last < n_steps)
-    more_of = np.full(plan.active.size, -1, dtype=np.int64)
-    if pending.size == 0:
+    times = np.empty(plan.offsets[-1], dtype=np.int64)
+    last, n_short = _spike_times_from_gaps(rng.standard_exponential(plan.offsets[-1]),
+                                           plan.offsets, plan.inv_lambda, plan.no_time,
+                                           n_steps, times)
+    if n_short == 0:
         return _csr_by_step(times, plan.offsets, plan.active, n_steps, _NO_TIMES, _NO_BLOCKS,
-                            more_of)
+                            plan.no_time)
     # A few neurons outran their block: one more each, that cannot run out.
+    pending = np.flatnonzero(last < n_steps)
     more_offsets = np.arange(pending.size + 1, dtype=np.int64) * n_steps
-    more = np.full(pending.size * n_steps, -1, dtype=np.int64)
+    more = np.empty(pending.size * n_steps, dtype=np.int64)
     _spike_times_from_gaps(rng.standard_exponential(more.size), more_offsets,
                            plan.inv_lambda[pending], last[pending], n_steps, more)
+    more_of = plan.no_time.copy()
     more_of[pending] = np.arange(pending.size)
     return _csr_by_step(times, plan.offsets, plan.active, n_steps, more, more_offsets, more_of)

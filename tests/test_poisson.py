@@ -48,3 +48,15 @@ def test_same_generator_state_same_spikes():
     a = poisson_spikes(np.full(30, 60.0), N_STEPS, 1.0, np.random.default_rng(8))
     b = poisson_spikes(np.full(30, 60.0), N_STEPS, 1.0, np.random.default_rng(8))
     assert all(np.array_equal(x, y) for x, y in zip(a, b))
+
+
+def test_slots_a_neuron_did_not_use_read_minus_one_whatever_they_held():
+    """The times buffer is not cleared before a window: the draws mark what they leave."""
+    offsets = np.array([0, 6, 12])
+    exponentials = np.full(12, 0.5)
+    inv_lambda = np.array([20.0, 2.0])        # gaps 11 and 2 steps
+    times = np.full(12, 777, dtype=np.int64)
+    last, n_short = poisson._spike_times_from_gaps(exponentials, offsets, inv_lambda,
+                                                   np.full(2, -1), 30, times)
+    assert times.tolist() == [10, 21, -1, -1, -1, -1, 1, 3, 5, 7, 9, 11]
+    assert last.tolist() == [32, 11] and n_short == 1     # neuron 1 ran out of draws
