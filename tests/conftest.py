@@ -4,11 +4,12 @@ import os
 import signal
 import subprocess
 import sys
+import time
 
 import pytest
 from hypothesis import settings
 
-from snn_nav import isolation
+from snn_nav import isolation, launch
 
 # Tests check behaviour, never wall time: no per-example deadline (the first example
 # to reach a numba kernel compiles it, or loads it from the cache).
@@ -47,13 +48,15 @@ def spawn():
 
     yield start
     for process in started:          # one at a time, as the launcher stops its nodes
-        if process.poll() is None:
-            process.send_signal(signal.SIGINT)
+        if process.poll() is not None:
+            continue
+        process.send_signal(signal.SIGINT)
         try:
             process.wait(timeout=10)
         except subprocess.TimeoutExpired:
             process.kill()
             process.wait()
+        time.sleep(launch.GOODBYE_SETTLE_S)
 
 
 @pytest.fixture

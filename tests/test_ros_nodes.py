@@ -2,6 +2,7 @@
 import math
 import signal
 import subprocess
+import time
 
 import numpy as np
 import pytest
@@ -13,6 +14,7 @@ from sensor_msgs.msg import LaserScan, Range
 from std_msgs.msg import Float64MultiArray, String
 
 from sim_node.observation import Observation
+from snn_nav import launch
 from snn_nav.encoding import state_index
 from snn_nav.qlearning import ACTION_NAMES, QLearningAgent, QLearningConfig
 from snn_nav.nodes import messages as m
@@ -43,13 +45,14 @@ def steps_of(probe):
 
 
 def stop_cleanly(processes):
-    """Ctrl-C each process; each must exit 0 without a traceback."""
+    """Ctrl-C each process in turn, as the launcher does (nodes stopped together can
+    deadlock in Fast DDS: DEVELOPERS.md); each must exit 0 without a traceback."""
     for process in processes:
         process.send_signal(signal.SIGINT)
-    for process in processes:
         _, stderr = process.communicate(timeout=15)
         assert process.returncode == 0, stderr
         assert 'Traceback' not in stderr, stderr
+        time.sleep(launch.GOODBYE_SETTLE_S)
 
 
 def test_late_joining_controller_runs_and_the_graph_is_as_documented(ros_domain, spawn, python):
