@@ -57,6 +57,9 @@ class EligibilityWorkspace:
     def __init__(self, n_pre, n_post, n_steps):
         self.plain = np.empty((n_post, n_pre))
         self.decayed = np.empty((n_post, n_pre))
+        # Rows only for the steps with post spikes, packed (history_row: step -> row):
+        # a sparse post train (hidden -> motor: ~90 of 500 steps) then stays in cache;
+        # indexing the rows by step instead costs 4-6% of a window.
         self.rows_plain = np.empty((n_steps, n_pre))
         self.rows_decayed = np.empty((n_steps, n_pre))
         self.history_row = np.empty(n_steps, dtype=np.int64)
