@@ -20,11 +20,32 @@ import struct
 import numpy as np
 
 HEADER_BYTES = 4
-_BYTE_ORDERS = {b'\x00\x01': '<', b'\x00\x00': '>'}
 _LITTLE_ENDIAN_HEADER = b'\x00\x01\x00\x00'
 _NS_PER_S = 1_000_000_000
-_STRUCTS = {order: {kind: struct.Struct(order + kind) for kind in ('B', 'I', 'iI')}
-            for order in _BYTE_ORDERS.values()}
+
+
+class _Layouts:
+    """The compiled layouts of one byte order: what a reader unpacks with, made once
+    (a format string parsed per field would cost as much as the field's reading)."""
+
+    def __init__(self, order):
+        self.order = order
+        self.uint8, self.uint32, self.time = (struct.Struct(order + kind)
+                                              for kind in ('B', 'I', 'iI'))
+        self.float32 = np.dtype(np.float32).newbyteorder(order)
+        self.float64 = np.dtype(np.float64).newbyteorder(order)
+        self._runs = {}
+
+    def run(self, kind, count):
+        """The Struct of `count` consecutive fields of struct `kind` ('f' or 'd')."""
+        layout = self._runs.get((kind, count))
+        if layout is None:
+            layout = self._runs[kind, count] = struct.Struct(f'{self.order}{count}{kind}')
+        return layout
+
+
+_BYTE_ORDERS = {b'\x00\x01': _Layouts('<'), b'\x00\x00': _Layouts('>')}
+_LITTLE_ENDIAN = _BYTE_ORDERS[_LITTLE_ENDIAN_HEADER[:2]]     # what CdrWriter writes
 
 
 class CdrReader:
@@ -34,47 +55,40 @@ class CdrReader:
     errors; `field` arguments name what is read, for errors too. Readers that need a
     field deep inside skip the ones before it.
     """
-    __slots__ = ('data', 'what', 'offset', '_order', '_structs')
+    __slots__ = ('data', 'what', 'offset', '_size', '_layouts')
 
     def __init__(self, data, what):
         self.data, self.what = data, what
-        if len(data) < HEADER_BYTES:
-            raise ValueError(f'{what}: {len(data)} bytes, too short for a CDR header')
-        self._order = _BYTE_ORDERS.get(bytes(data[:2]))
-        if self._order is None:
-            raise ValueError(f'{what}: encapsulation 0x{bytes(data[:2]).hex()} is not plain '
-                             'CDR (0x0001 little endian or 0x0000 big endian)')
-        self._structs = _STRUCTS[self._order]
+        self._size = len(data)
+        self._layouts = _layouts_of(data, what)
         self.offset = HEADER_BYTES
 
     def _take(self, size, alignment, field):
         """The offset of the next `size` bytes aligned to `alignment`; moves past them."""
-        start = self.offset + (HEADER_BYTES - self.offset) % alignment
+        offset = self.offset
+        start = offset + (HEADER_BYTES - offset) % alignment
         end = start + size
-        if end > len(self.data):
+        if end > self._size:
             raise ValueError(f'{self.what}: truncated: {field} needs bytes {start}..{end}, '
-                             f'the message has {len(self.data)}')
+                             f'the message has {self._size}')
         self.offset = end
         return start
 
-    def _unpack(self, layout, alignment, field):
-        return layout.unpack_from(self.data, self._take(layout.size, alignment, field))
-
     def uint8(self, field):
-        return self._unpack(self._structs['B'], 1, field)[0]
+        return self._layouts.uint8.unpack_from(self.data, self._take(1, 1, field))[0]
 
     def uint32(self, field):
-        return self._unpack(self._structs['I'], 4, field)[0]
+        return self._layouts.uint32.unpack_from(self.data, self._take(4, 4, field))[0]
 
     def float32s(self, count, field):
         """`count` consecutive float32 fields, as Python floats (exactly the float32s)."""
-        start = self._take(4 * count, 4, field)
-        return struct.unpack_from(f'{self._order}{count}f', self.data, start)
+        return self._layouts.run('f', count).unpack_from(self.data,
+                                                         self._take(4 * count, 4, field))
 
     def float64s(self, count, field):
         """`count` consecutive float64 fields (a Point, a Quaternion, a fixed array)."""
-        start = self._take(8 * count, 8, field)
-        return struct.unpack_from(f'{self._order}{count}d', self.data, start)
+        return self._layouts.run('d', count).unpack_from(self.data,
+                                                         self._take(8 * count, 8, field))
 
     def skip(self, count, size, field):
         """Pass over `count` fields of `size` bytes (aligned to it) that are not needed."""
@@ -82,7 +96,7 @@ class CdrReader:
 
     def time_ns(self, field='stamp'):
         """A builtin_interfaces/Time (int32 sec, uint32 nanosec) in nanoseconds."""
-        sec, nanosec = self._unpack(self._structs['iI'], 4, field)
+        sec, nanosec = self._layouts.time.unpack_from(self.data, self._take(8, 4, field))
         return sec * _NS_PER_S + nanosec
 
     def string(self, field):
@@ -90,15 +104,12 @@ class CdrReader:
         length = self.uint32(field)
         if length == 0:
             return ''
-        start = self.offset
-        end = start + length
-        if end > len(self.data):
-            self._take(length, 1, field)           # raises: truncated
-        self.offset = end
-        if self.data[end - 1] != 0:
+        start = self._take(length, 1, field)
+        end = start + length - 1
+        if self.data[end] != 0:
             raise ValueError(f'{self.what}: {field} is not NUL-terminated')
         try:
-            return str(self.data[start:end - 1], 'utf-8')
+            return str(self.data[start:end], 'utf-8')
         except UnicodeDecodeError as error:
             raise ValueError(f'{self.what}: {field} is not UTF-8 ({error.reason})') from None
 
@@ -115,19 +126,29 @@ class CdrReader:
         count = self.count(field)
         self._take(count * size, size if count else 1, field)
 
-    def _array(self, kind, field):
+    def _array(self, dtype, field):
         count = self.count(field)
-        size = np.dtype(kind).itemsize
+        size = dtype.itemsize
         start = self._take(size * count, size if count else 1, field)
-        dtype = np.dtype(kind).newbyteorder(self._order)
-        return np.frombuffer(self.data, dtype, count, start).astype(kind)
+        return np.frombuffer(self.data, dtype, count, start).astype(dtype.type)
 
     def float32_sequence(self, field):
         """A float32[] as a native float32 array (a copy: the buffer may be reused)."""
-        return self._array(np.float32, field)
+        return self._array(self._layouts.float32, field)
 
     def float64_sequence(self, field):
-        return self._array(np.float64, field)
+        return self._array(self._layouts.float64, field)
+
+
+def _layouts_of(data, what):
+    """The layouts of the byte order `data`'s encapsulation header names."""
+    if len(data) < HEADER_BYTES:
+        raise ValueError(f'{what}: {len(data)} bytes, too short for a CDR header')
+    layouts = _BYTE_ORDERS.get(bytes(data[:2]))
+    if layouts is None:
+        raise ValueError(f'{what}: encapsulation 0x{bytes(data[:2]).hex()} is not plain '
+                         'CDR (0x0001 little endian or 0x0000 big endian)')
+    return layouts
 
 
 class CdrWriter:
@@ -148,13 +169,13 @@ class CdrWriter:
 
     def uint32(self, value):
         self._align(4)
-        self.buffer += _STRUCTS['<']['I'].pack(value)
+        self.buffer += _LITTLE_ENDIAN.uint32.pack(value)
         return self
 
     def time(self, stamp_ns):
         """A builtin_interfaces/Time (int32 sec, uint32 nanosec) of a stamp in ns."""
         self._align(4)
-        self.buffer += _STRUCTS['<']['iI'].pack(*divmod(int(stamp_ns), _NS_PER_S))
+        self.buffer += _LITTLE_ENDIAN.time.pack(*divmod(int(stamp_ns), _NS_PER_S))
         return self
 
     def string(self, text):
