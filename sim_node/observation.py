@@ -55,7 +55,9 @@ class Observation:
                              f'got shape {ranges.shape}')
         distance_m = np.float32(self.target_distance_m)
         bearing_rad = np.float32(self.target_bearing_rad)
-        if not (np.isfinite(ranges).all() and np.isfinite(distance_m) and np.isfinite(bearing_rad)):
+        # math.isfinite per value: a step's observation is built on the controller's
+        # path from the scan to the command, where np.isfinite costs 1-3 us a call.
+        if not all(map(math.isfinite, (*ranges.tolist(), distance_m, bearing_rad))):
             raise ValueError(f'observation readings must be finite, got ranges_m={ranges}, '
                              f'target_distance_m={self.target_distance_m}, '
                              f'target_bearing_rad={self.target_bearing_rad}')
