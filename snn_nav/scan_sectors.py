@@ -26,6 +26,7 @@ from sim_node.observation import PX_PER_M, ULTRASONIC_BEARINGS_DEG, ULTRASONIC_R
 
 SECTOR_WIDTH_DEG = 45.0
 NO_ECHO_M = np.float32(ULTRASONIC_RANGE_PX / PX_PER_M)
+N_SECTORS = len(ULTRASONIC_BEARINGS_DEG)
 
 
 def beam_angles_rad(angle_min_rad, angle_increment_rad, n_beams):
@@ -38,7 +39,7 @@ def sector_of_beams(angles_rad):
     degrees = (np.degrees(np.asarray(angles_rad, dtype=np.float64)) + 180.0) % 360.0 - 180.0
     first_edge = ULTRASONIC_BEARINGS_DEG[0] - SECTOR_WIDTH_DEG / 2.0
     index = np.floor((degrees - first_edge) / SECTOR_WIDTH_DEG).astype(int)
-    index[(index < 0) | (index >= len(ULTRASONIC_BEARINGS_DEG))] = -1
+    index[(index < 0) | (index >= N_SECTORS)] = -1
     return index
 
 
@@ -69,19 +70,19 @@ def reduce_scan(ranges_m, angle_min_rad, angle_increment_rad, range_min_m, range
         raise ValueError(f'scan needs 0 <= range_min <= range_max, got {range_min_m}, '
                          f'{range_max_m}')
     sectors = _scan_sectors(float(angle_min_rad), float(angle_increment_rad), ranges.size)
-    result = np.full(len(ULTRASONIC_BEARINGS_DEG), NO_ECHO_M, dtype=np.float32)
-    _nearest_per_sector(ranges, sectors, np.float32(range_min_m), np.float32(range_max_m),
-                        result)
-    return result
+    return _nearest_per_sector(ranges, sectors, float(range_min_m), float(range_max_m))
 
 
 @njit(cache=True)
-def _nearest_per_sector(ranges, sectors, range_min_m, range_max_m, result):
-    """result[s] <- the nearest REP 117 reading among sector s's beams (float32 throughout).
+def _nearest_per_sector(ranges, sectors, range_min_m, range_max_m):
+    """The nearest REP 117 reading among each sector's beams (float32 throughout).
 
-    One compiled pass: a 5-beam scan costs a few microseconds where a dozen numpy calls
-    cost tens, on the controller's path from the scan to the command.
+    One compiled pass, which also makes the result and the float32 limits: a 5-beam
+    scan costs a few microseconds where a dozen numpy calls cost tens, on the
+    controller's path from the scan to the command.
     """
+    result = np.full(N_SECTORS, NO_ECHO_M, dtype=np.float32)
+    range_min_m, range_max_m = np.float32(range_min_m), np.float32(range_max_m)
     for k in range(ranges.size):
         sector = sectors[k]
         if sector < 0:
@@ -94,3 +95,4 @@ def _nearest_per_sector(ranges, sectors, range_min_m, range_max_m, result):
         elif not range_min_m <= reading <= range_max_m:      # NaN fails this too
             continue
         result[sector] = min(result[sector], reading)
+    return result
