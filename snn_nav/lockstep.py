@@ -34,22 +34,18 @@ class StepAssembler:
             raise ValueError(f'unknown part {part!r}; parts: {self.stamped}')
         if stamp_ns is None:
             raise ValueError(f'part {part!r} is stamped: give its stamp_ns')
-        if self.last_stamp_ns is None or stamp_ns > self.last_stamp_ns:
-            self._pending.setdefault(stamp_ns, {}).setdefault(part, value)
-        return self._complete()
-
-    def _complete(self):
-        delivered = []
-        while True:
-            ready = [stamp for stamp, parts in self._pending.items()
-                     if len(parts) == len(self.stamped)]
-            if not ready:
-                return delivered
-            stamp_ns = min(ready)
-            parts = self._pending.pop(stamp_ns)
+        if self.last_stamp_ns is not None and stamp_ns <= self.last_stamp_ns:
+            return []                       # delivered (or passed over) already
+        parts = self._pending.setdefault(stamp_ns, {})
+        parts.setdefault(part, value)
+        if len(parts) < len(self.stamped):
+            return []
+        # Only this stamp can have just completed; the older ones still pending never will.
+        del self._pending[stamp_ns]
+        if self._pending:
             self._pending = {s: p for s, p in self._pending.items() if s > stamp_ns}
-            self.last_stamp_ns = stamp_ns
-            delivered.append((stamp_ns, parts))
+        self.last_stamp_ns = stamp_ns
+        return [(stamp_ns, parts)]
 
 
 class RewardPipeline:

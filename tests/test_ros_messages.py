@@ -307,6 +307,16 @@ def test_republished_copies_are_delivered_once():
     assert steps.add('scan', 's2', 2) == []
 
 
+def test_a_step_that_completes_passes_over_the_older_incomplete_ones():
+    steps = StepAssembler(('scan', 'event'))
+    assert steps.add('scan', 's1', 1) == []                  # step 1's event was lost
+    assert steps.add('scan', 's2', 2) == []
+    assert steps.add('event', 'e2', 2) == [(2, {'scan': 's2', 'event': 'e2'})]
+    assert steps.add('event', 'e1 late', 1) == []            # never completes step 1 now
+    assert steps.add('event', 'e3', 3) == []
+    assert steps.add('scan', 's3', 3) == [(3, {'scan': 's3', 'event': 'e3'})]
+
+
 def test_reward_pipeline_acts_at_once_and_learns_before_the_next_step():
     work = RewardPipeline()
     assert work.add_step('s1', running=True) == []                    # reward node not up
