@@ -190,12 +190,12 @@ class CdrWriter:
 
     def float32s(self, *values):
         self._align(4)
-        self.buffer += struct.pack(f'<{len(values)}f', *values)
+        self.buffer += _LITTLE_ENDIAN.run('f', len(values)).pack(*values)
         return self
 
     def float64s(self, *values):
         self._align(8)
-        self.buffer += struct.pack(f'<{len(values)}d', *values)
+        self.buffer += _LITTLE_ENDIAN.run('d', len(values)).pack(*values)
         return self
 
     def zeros(self, count, size):
@@ -204,19 +204,20 @@ class CdrWriter:
         self.buffer += bytes(count * size)
         return self
 
-    def _array(self, values, kind):
-        values = np.ascontiguousarray(values, dtype=np.dtype(kind).newbyteorder('<'))
+    def _array(self, values, dtype):
+        if len(values) == 0:
+            return self.uint32(0)
+        values = np.ascontiguousarray(values, dtype=dtype)
         self.uint32(values.size)
-        if values.size:
-            self._align(values.itemsize)
-            self.buffer += values.tobytes()
+        self._align(dtype.itemsize)
+        self.buffer += values.tobytes()
         return self
 
     def float32_sequence(self, values):
-        return self._array(values, np.float32)
+        return self._array(values, _LITTLE_ENDIAN.float32)
 
     def float64_sequence(self, values):
-        return self._array(values, np.float64)
+        return self._array(values, _LITTLE_ENDIAN.float64)
 
     def bytes(self):
         return bytes(self.buffer)

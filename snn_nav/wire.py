@@ -54,6 +54,7 @@ _SCAN_SPAN_RAD = (math.radians(ULTRASONIC_BEARINGS_DEG[0]),
                   math.radians(ULTRASONIC_BEARINGS_DEG[-1]))
 _COVARIANCE_VALUES = 36           # a 6 x 6 covariance, row major; left at 0 (unknown)
 ULTRASONIC_RANGE_M = np.float32(ULTRASONIC_RANGE_PX / PX_PER_M)
+_NO_ECHO_FROM_M = float(ULTRASONIC_RANGE_M)     # a Python float: compared with each reading
 TARGET_RANGE_M = TARGET_RANGE_PX / PX_PER_M
 # DiagnosticStatus levels are `byte` fields (bytes in Python): kept as the octet written.
 OUTCOME_LEVELS = {outcome: level[0] for outcome, level in (
@@ -77,8 +78,8 @@ def period_ns(period_s):
 # --- observation ----------------------------------------------------------------------
 def scan_cdr(ranges_m, stamp_ns_):
     """The 5-beam LaserScan, right to left; no echo within 3 m is +inf (REP 117)."""
-    ranges = np.asarray(ranges_m, dtype=np.float32)
-    no_echo_as_inf = np.where(ranges < ULTRASONIC_RANGE_M, ranges, np.float32(np.inf))
+    no_echo_as_inf = [reading if reading < _NO_ECHO_FROM_M else math.inf
+                      for reading in np.asarray(ranges_m, dtype=np.float32).tolist()]
     # angle_min, angle_max, angle_increment, time_increment, scan_time, range_min, range_max
     return (CdrWriter().header(stamp_ns_, BASE_FRAME)
             .float32s(*_SCAN_SPAN_RAD, _BEAM_STEP_RAD, 0.0, 0.0, 0.0, float(ULTRASONIC_RANGE_M))
