@@ -10,6 +10,7 @@ integral from then on without further spikes, tau_z * z.
 All random draws (initial weights, Poisson spikes) come from the one Generator the
 agent is given, the session's 'network' stream.
 """
+import functools
 from dataclasses import dataclass
 from typing import Optional
 
@@ -244,8 +245,14 @@ class SNNAgent:
         self._require_no_pending('save')
         arrays = {f'state_{name}': self.state[name] for name in STATE_ARRAYS}
         np.savez(path, m_ih=self.m_ih, m_ho=self.m_ho,
-                 config_yaml=np.array(config_module.to_yaml(self.cfg)),
+                 config_yaml=np.array(self._config_yaml),
                  rng_state_json=np.array(rng_state_json(self.rng)), **arrays)
+
+    @functools.cached_property
+    def _config_yaml(self):
+        """The config as `save` writes it, dumped once (the config is frozen): YAML costs
+        ~4 ms, most of a save, and the controller node saves at every trial end."""
+        return config_module.to_yaml(self.cfg)
 
     @classmethod
     def load(cls, path):
