@@ -31,6 +31,7 @@ READINGS = ('us_right', 'us_right_diag', 'us_front', 'us_left_diag', 'us_left',
 SPIKE_GROUP_NAMES = tuple(f'input/{name}' for name in READINGS) + (
     'hidden/left_E', 'hidden/left_I', 'hidden/right_E', 'hidden/right_I',
     'motor/left', 'motor/right')
+WARM_UP_RATE_HZ = 50.0         # every input group firing: every kernel does real work
 STATE_ARRAYS = ('v_hidden', 'refractory_hidden', 'v_motor', 'refractory_motor',
                 'p_plus_input', 'p_minus_hidden', 'p_plus_hidden', 'p_minus_motor',
                 'z_ih', 'z_ho')
@@ -138,6 +139,21 @@ class SNNAgent:
         tau_z_ms = self.cfg.plasticity.tau_z_ms
         self._apply(reward, remaining_integral(self.state['z_ih'], tau_z_ms),
                     remaining_integral(self.state['z_ho'], tau_z_ms))
+
+    def warm_up(self):
+        """Load (or compile) every kernel of a session, on a throwaway copy of this agent.
+
+        numba loads a kernel from its cache at its first call: the first window takes
+        ~340 ms and the first learning ~30 ms more. A node that warms up at start-up
+        keeps that out of the lockstep it then serves; this agent is left as it was.
+        """
+        copy = SNNAgent(self.cfg, np.random.default_rng(0),
+                        magnitudes=(self.m_ih.copy(), self.m_ho.copy()))
+        reward = np.ones(len(GROUP_NAMES))              # non-zero: the rule runs too
+        rates_hz = np.full(len(READINGS), WARM_UP_RATE_HZ)
+        copy.run_window(rates_hz, reward, True)
+        copy.run_window(rates_hz, reward, False)
+        copy.end_trial(reward, True)
 
     # -- the engine --------------------------------------------------------------------
     def run_window(self, group_rates_hz, reward, learning):

@@ -240,3 +240,20 @@ def test_a_learning_window_must_be_learned_before_anything_else():
         agent.learn(np.zeros(3))                             # still pending after a bad one
     agent.learn(REWARD)
     agent.end_trial(REWARD, True)
+
+
+def test_warm_up_leaves_the_agent_as_it_was():
+    """warm_up runs its windows on a copy: weights, network state and RNG are untouched,
+    so a warmed agent goes on bit for bit as its twin that was not warmed."""
+    warmed, twin = agent_of('S4', seed=8), agent_of('S4', seed=8)
+    for agent in (warmed, twin):
+        run_steps(agent, 2)
+    warmed.warm_up()
+    np.testing.assert_array_equal(warmed.m_ih, twin.m_ih)
+    for name, value in twin.state.items():
+        np.testing.assert_array_equal(warmed.state[name], value)
+    assert warmed.rng.bit_generator.state == twin.rng.bit_generator.state
+    for x, y in zip(run_steps(warmed, 3), run_steps(twin, 3)):
+        assert x.theta_deg == y.theta_deg
+    np.testing.assert_array_equal(warmed.m_ih, twin.m_ih)
+    np.testing.assert_array_equal(warmed.m_ho, twin.m_ho)

@@ -169,6 +169,7 @@ class SNNControllerNode(AgentNode):
 
     def __init__(self):
         super().__init__('snn_controller')
+        self.agent.warm_up()           # before the first step: no kernel loads in the loop
         self.pipeline = RewardPipeline()
         self.create_subscription(Float64MultiArray, m.REWARD, self._on_reward,
                                  m.REWARD_READER_QOS, raw=True)
