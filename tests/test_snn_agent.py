@@ -134,6 +134,33 @@ def test_save_and_load_reload_bit_identical(tmp_path):
         assert 'config_yaml' in data.files
 
 
+def test_a_checkpoint_between_trials_holds_no_network_state_and_loses_nothing(tmp_path):
+    """After end_trial the network is at rest, as the next trial starts: the save leaves
+    its state out, and the reloaded agent's next trial is the original's, bit for bit."""
+    agent = agent_of('S4', seed=12)
+    run_steps(agent, 3)
+    agent.end_trial(route(-2.0, -2.0), True)
+    agent.save(tmp_path / 'rest.npz')
+    with np.load(tmp_path / 'rest.npz', allow_pickle=False) as data:
+        assert not [name for name in data.files if name.startswith('state_')]
+    loaded = SNNAgent.load(tmp_path / 'rest.npz')
+    for a in (agent, loaded):
+        a.begin_trial()
+    for x, y in zip(run_steps(agent, 3), run_steps(loaded, 3)):
+        assert x.theta_deg == y.theta_deg
+        np.testing.assert_array_equal(x.group_spike_counts, y.group_spike_counts)
+    np.testing.assert_array_equal(loaded.m_ih, agent.m_ih)
+    for name, value in agent.state.items():
+        np.testing.assert_array_equal(loaded.state[name], value)
+    agent.save(tmp_path / 'active.npz')               # mid-trial: the state is written
+    with np.load(tmp_path / 'active.npz', allow_pickle=False) as data:
+        arrays = {name: data[name] for name in data.files if name != 'state_z_ih'}
+    assert 'state_v_hidden' in arrays
+    np.savez(tmp_path / 'partial.npz', **arrays)
+    with pytest.raises(ValueError, match='partial.npz: its network state lacks z_ih'):
+        SNNAgent.load(tmp_path / 'partial.npz')
+
+
 def test_terminal_reward_acts_on_the_eligibility_left():
     """end_trial: m <- m exp(gamma r tau_z z(t_end)), per synapse (M rule)."""
     agent = agent_of()
