@@ -186,12 +186,18 @@ class ConductorNode(BaseNode):
     def end_trial(self, event, record):
         phase, _, _ = self.plan[len(self.trials)]
         self.trials.append({'phase': phase, **record})
+        last = len(self.trials) == len(self.plan)
+        if last:
+            self.session_wall_s = (time.perf_counter_ns() - self.resumed_ns) / 1e9
+        else:
+            self._start_next_trial()
+        # Logged once the next trial is on its way: a log line costs the loop ~0.6 ms.
         self.get_logger().info(f'trial {len(self.trials)}/{len(self.plan)} ({phase}): '
                                f'{event.outcome} after {event.step} steps')
-        if len(self.trials) == len(self.plan):
-            self.session_wall_s = (time.perf_counter_ns() - self.resumed_ns) / 1e9
+        if last:
             self._finish_when_closed()
-            return
+
+    def _start_next_trial(self):
         _, schedule, learning = self.plan[len(self.trials)]
         _, last_schedule, last_learning = self.plan[len(self.trials) - 1]
         if learning != last_learning:
