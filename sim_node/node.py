@@ -133,11 +133,16 @@ class SimNode(BaseNode):
         """One world step, its publication, and the next trial if this one ended."""
         obs, outcome = self.world.step(theta_deg)
         self.publish_step(obs, outcome, self.world.applied_theta_deg)
-        if outcome is not Outcome.RUNNING:
-            self.get_logger().info(f'trial {self.trial}: {outcome.value} after '
-                                   f'{self.world.steps} steps')
-            if self.params['auto_reset']:
-                self.begin_trial()
+        if outcome is Outcome.RUNNING:
+            return
+        ended = f'trial {self.trial}: {outcome.value} after {self.world.steps} steps'
+        if self.params['auto_reset']:
+            self.begin_trial()
+            self.get_logger().info(ended)        # the next trial's first step is out
+        else:
+            # Whoever resets the trials (the conductor) reports them. An info line costs
+            # ~0.6 ms (rclpy looks up its caller), here on the loop's critical path.
+            self.get_logger().debug(ended)
 
     def publish_step(self, obs, outcome, theta_deg):
         self.step_index += 1

@@ -87,6 +87,7 @@ class ConductorNode(BaseNode):
         self.started = False
         self.resumed_ns = None
         self.session_wall_s = 0.0      # from resuming trial 1 to the last outcome
+        self.report = ''               # the last trial's line for the log
         m.subscribe_steps(self, m.TRIAL_RECORD_PARTS, self.on_step, lambda part: m.STREAM_QOS)
         self.create_subscription(UInt32, f'/{self.controller}/trials_ended',
                                  self._on_trials_ended, m.LATCHED_QOS)
@@ -186,16 +187,20 @@ class ConductorNode(BaseNode):
     def end_trial(self, event, record):
         phase, _, _ = self.plan[len(self.trials)]
         self.trials.append({'phase': phase, **record})
-        last = len(self.trials) == len(self.plan)
-        if last:
-            self.session_wall_s = (time.perf_counter_ns() - self.resumed_ns) / 1e9
-        else:
-            self._start_next_trial()
-        # Logged once the next trial is on its way: a log line costs the loop ~0.6 ms.
-        self.get_logger().info(f'trial {len(self.trials)}/{len(self.plan)} ({phase}): '
-                               f'{event.outcome} after {event.step} steps')
-        if last:
-            self._finish_when_closed()
+        self.report = (f'trial {len(self.trials)}/{len(self.plan)} ({phase}): '
+                       f'{event.outcome} after {event.step} steps')
+        if len(self.trials) < len(self.plan):
+            self._start_next_trial()                 # reported once the sim has reset
+            return
+        self.session_wall_s = (time.perf_counter_ns() - self.resumed_ns) / 1e9
+        self._report_trial()
+        self._finish_when_closed()
+
+    def _report_trial(self, _reset=None):
+        """Log the trial just ended. An info line costs ~0.6 ms (rclpy looks up its
+        caller's source), so between trials it waits until the sim has begun the next
+        one, while the controller acts on its first step."""
+        self.get_logger().info(self.report)
 
     def _start_next_trial(self):
         _, schedule, learning = self.plan[len(self.trials)]
@@ -221,7 +226,7 @@ class ConductorNode(BaseNode):
         if future is not None:
             self._checked_set(future)
         self.publish_state(len(self.trials) + 1)
-        self.reset_client.call_async(Trigger.Request())
+        self.reset_client.call_async(Trigger.Request()).add_done_callback(self._report_trial)
 
     def publish_state(self, trial):
         phase, _, _ = self.plan[trial - 1]
