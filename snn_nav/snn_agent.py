@@ -11,6 +11,7 @@ All random draws (initial weights, Poisson spikes) come from the one Generator t
 agent is given, the session's 'network' stream.
 """
 import functools
+import io
 from dataclasses import dataclass
 from typing import Optional
 
@@ -57,6 +58,13 @@ class WindowResult:
     hidden_train: tuple
     motor_train: tuple
     motor_counts: np.ndarray
+
+
+@functools.lru_cache(maxsize=8)
+def config_yaml(cfg):
+    """cfg as `save` writes it. Configs are frozen, so each is dumped once: YAML costs
+    ~4 ms, most of a save, and the controller node saves at every trial end."""
+    return config_module.to_yaml(cfg)
 
 
 class SNNAgent:
@@ -150,8 +158,9 @@ class SNNAgent:
         """Load (or compile) every kernel of a session, on a throwaway copy of this agent.
 
         numba loads a kernel from its cache at its first call: the first window takes
-        ~340 ms and the first learning ~30 ms more. A node that warms up at start-up
-        keeps that out of the lockstep it then serves; this agent is left as it was.
+        ~340 ms and the first learning ~30 ms more, and the first save ~4 ms for the
+        config's YAML. A node that warms up at start-up keeps that out of the lockstep
+        it then serves; this agent is left as it was.
         """
         copy = SNNAgent(self.cfg, np.random.default_rng(0),
                         magnitudes=(self.m_ih.copy(), self.m_ho.copy()))
@@ -160,6 +169,7 @@ class SNNAgent:
         copy.run_window(rates_hz, reward, True)
         copy.run_window(rates_hz, reward, False)
         copy.end_trial(reward, True)
+        copy.save(io.BytesIO())                 # and the config's YAML, dumped once
 
     # -- the engine --------------------------------------------------------------------
     def run_window(self, group_rates_hz, reward, learning):
@@ -274,14 +284,8 @@ class SNNAgent:
         arrays = {} if self.at_rest else {f'state_{name}': self.state[name]
                                           for name in STATE_ARRAYS}
         np.savez(path, m_ih=self.m_ih, m_ho=self.m_ho,
-                 config_yaml=np.array(self._config_yaml),
+                 config_yaml=np.array(config_yaml(self.cfg)),
                  rng_state_json=np.array(rng_state_json(self.rng)), **arrays)
-
-    @functools.cached_property
-    def _config_yaml(self):
-        """The config as `save` writes it, dumped once (the config is frozen): YAML costs
-        ~4 ms, most of a save, and the controller node saves at every trial end."""
-        return config_module.to_yaml(self.cfg)
 
     @classmethod
     def load(cls, path):
