@@ -9,14 +9,15 @@ republished copies are ignored), the step that ends a trial gets no command and 
 the trial with its terminal reward. `learning` may change while running; it takes
 effect at the next trial start, so a trial is either all learning or all testing. With `checkpoint`
 set, the agent is loaded from it at start (if the file exists) and saved to it,
-atomically, at each trial end. ~/trials_ended (latched) counts the trials closed; it
+atomically, at each trial end (the file written on a thread, so the next trial does
+not wait for the disk; the last one is on disk before the node exits). ~/trials_ended (latched) counts the trials closed; it
 first goes out, as 0, once the first step is answered: the loop is then live (the
 conductor waits for it before it resumes the paused sim and starts the clock).
 The per-step topics come in raw and go out raw (serialized CDR, read by `wire`'s
 `*_from_cdr` and written by its `*_cdr`): rclpy's conversion from or to message
 objects would cost more than the reading or writing itself.
 """
-import os
+import io
 import sys
 from pathlib import Path
 
@@ -27,6 +28,7 @@ from std_msgs.msg import Float32MultiArray, Float64MultiArray, UInt32
 from sim_node.observation import PX_PER_M
 from sim_node.world import STEP_PX
 from snn_nav import config
+from snn_nav.background_file import BackgroundFileWriter
 from snn_nav.experiment import build_learner
 from snn_nav.lockstep import RewardPipeline
 from snn_nav.nodes import messages as m
@@ -71,9 +73,12 @@ class AgentNode(BaseNode):
         learner = build_learner(method, overrides, session_streams(p['seed']))
         self.agent, self.reward_of = learner.agent, learner.reward_of
         self.checkpoint = Path(p['checkpoint']) if p['checkpoint'] else None
-        if self.checkpoint is not None and self.checkpoint.exists():
-            self.agent = type(self.agent).load(self.checkpoint)
-            self.get_logger().info(f'loaded {self.checkpoint}')
+        self.checkpoint_writer = None
+        if self.checkpoint is not None:
+            if self.checkpoint.exists():
+                self.agent = type(self.agent).load(self.checkpoint)
+                self.get_logger().info(f'loaded {self.checkpoint}')
+            self.checkpoint_writer = BackgroundFileWriter(self.checkpoint)
         self.period_s = float(p['control_period_s'])
         m.period_ns(self.period_s)                 # rejects a non-positive period
         self.speed_m_s = STEP_PX / PX_PER_M / self.period_s
@@ -145,11 +150,21 @@ class AgentNode(BaseNode):
         """Nothing beyond /cmd_vel by default."""
 
     def save_checkpoint(self):
-        if self.checkpoint is None:
+        """The agent's archive is built here, written to disk on a thread: the next
+        trial's first step does not wait for the file system."""
+        if self.checkpoint_writer is None:
             return
-        partial = self.checkpoint.with_name(self.checkpoint.stem + '.partial.npz')
-        self.agent.save(partial)
-        os.replace(partial, self.checkpoint)
+        archive = io.BytesIO()
+        self.agent.save(archive)
+        self.checkpoint_writer.write(archive.getbuffer())
+
+    def destroy_node(self):
+        """The last checkpoint is on disk (or its failure raised) before the node goes."""
+        try:
+            if self.checkpoint_writer is not None:
+                self.checkpoint_writer.wait()
+        finally:
+            super().destroy_node()
 
 
 class SNNControllerNode(AgentNode):
