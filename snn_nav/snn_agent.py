@@ -11,7 +11,6 @@ All random draws (initial weights, Poisson spikes) come from the one Generator t
 agent is given, the session's 'network' stream.
 """
 import functools
-import io
 from dataclasses import dataclass
 from typing import Optional
 
@@ -164,12 +163,11 @@ class SNNAgent:
         """
         copy = SNNAgent(self.cfg, np.random.default_rng(0),
                         magnitudes=(self.m_ih.copy(), self.m_ho.copy()))
-        reward = np.ones(len(GROUP_NAMES))              # non-zero: the rule runs too
-        rates_hz = np.full(len(READINGS), WARM_UP_RATE_HZ)
-        copy.run_window(rates_hz, reward, True)
-        copy.run_window(rates_hz, reward, False)
-        copy.end_trial(reward, True)
-        copy.save(io.BytesIO())                 # and the config's YAML, dumped once
+        # One learning window calls every kernel (a testing window and a trial's end
+        # call a subset); the reward is non-zero, so the rule runs too.
+        copy.run_window(np.full(len(READINGS), WARM_UP_RATE_HZ),
+                        np.ones(len(GROUP_NAMES)), True)
+        config_yaml(self.cfg)
 
     # -- the engine --------------------------------------------------------------------
     def run_window(self, group_rates_hz, reward, learning):
