@@ -60,7 +60,12 @@ class CdrReader:
     def __init__(self, data, what):
         self.data, self.what = data, what
         self._size = len(data)
-        self._layouts = _layouts_of(data, what)
+        if self._size < HEADER_BYTES:
+            raise ValueError(f'{what}: {self._size} bytes, too short for a CDR header')
+        self._layouts = _BYTE_ORDERS.get(bytes(data[:2]))
+        if self._layouts is None:
+            raise ValueError(f'{what}: encapsulation 0x{bytes(data[:2]).hex()} is not plain '
+                             'CDR (0x0001 little endian or 0x0000 big endian)')
         self.offset = HEADER_BYTES
 
     def _take(self, size, alignment, field):
@@ -138,17 +143,6 @@ class CdrReader:
 
     def float64_sequence(self, field):
         return self._array(self._layouts.float64, field)
-
-
-def _layouts_of(data, what):
-    """The layouts of the byte order `data`'s encapsulation header names."""
-    if len(data) < HEADER_BYTES:
-        raise ValueError(f'{what}: {len(data)} bytes, too short for a CDR header')
-    layouts = _BYTE_ORDERS.get(bytes(data[:2]))
-    if layouts is None:
-        raise ValueError(f'{what}: encapsulation 0x{bytes(data[:2]).hex()} is not plain '
-                         'CDR (0x0001 little endian or 0x0000 big endian)')
-    return layouts
 
 
 class CdrWriter:
