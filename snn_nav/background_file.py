@@ -19,15 +19,15 @@ class BackgroundFileWriter:
     def __init__(self, path):
         self.path = Path(path)
         self.partial = self.path.with_name(f'{self.path.stem}.partial{self.path.suffix}')
-        self._thread = ThreadPoolExecutor(max_workers=1,
+        self._worker = ThreadPoolExecutor(max_workers=1,
                                           thread_name_prefix=f'write {self.path.name}')
-        self._last = self._thread.submit(lambda: None)       # the thread starts now
+        self._last = self._worker.submit(lambda: None)       # the thread starts now
         self._last.result()
 
     def write(self, data):
         """Start writing `data` (bytes); returns at once."""
         self.wait()
-        self._last = self._thread.submit(self._write, bytes(data))
+        self._last = self._worker.submit(self._write, bytes(data))
 
     def _write(self, data):
         try:

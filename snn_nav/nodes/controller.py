@@ -7,12 +7,13 @@ SNN controller acts before its reward comes and learns when it does; see
 SNNControllerNode): a running step is answered with one /cmd_vel (each stamp once,
 republished copies are ignored), the step that ends a trial gets no command and closes
 the trial with its terminal reward. `learning` may change while running; it takes
-effect at the next trial start, so a trial is either all learning or all testing. With `checkpoint`
-set, the agent is loaded from it at start (if the file exists) and saved to it,
-atomically, at each trial end (the file written on a thread, so the next trial does
-not wait for the disk; the last one is on disk before the node exits). ~/trials_ended (latched) counts the trials closed; it
-first goes out, as 0, once the first step is answered: the loop is then live (the
-conductor waits for it before it resumes the paused sim and starts the clock).
+effect at the next trial start, so a trial is either all learning or all testing. With
+`checkpoint` set, the agent is loaded from it at start (if the file exists) and saved to
+it, atomically, at each trial end (the file written on a thread, so the next trial does
+not wait for the disk; the last one is on disk before the node exits). ~/trials_ended
+(latched) counts the trials closed; it first goes out, as 0, once the first step is
+answered: the loop is then live (the conductor waits for it before it resumes the
+paused sim and starts the clock).
 The per-step topics come in raw and go out raw (serialized CDR, read by `wire`'s
 `*_from_cdr` and written by its `*_cdr`): rclpy's conversion from or to message
 objects would cost more than the reading or writing itself.
@@ -72,13 +73,13 @@ class AgentNode(BaseNode):
         overrides = config.load_overrides(p['config']) if p['config'] else None
         learner = build_learner(method, overrides, session_streams(p['seed']))
         self.agent, self.reward_of = learner.agent, learner.reward_of
-        self.checkpoint = Path(p['checkpoint']) if p['checkpoint'] else None
         self.checkpoint_writer = None
-        if self.checkpoint is not None:
-            if self.checkpoint.exists():
-                self.agent = type(self.agent).load(self.checkpoint)
-                self.get_logger().info(f'loaded {self.checkpoint}')
-            self.checkpoint_writer = BackgroundFileWriter(self.checkpoint)
+        if p['checkpoint']:
+            checkpoint = Path(p['checkpoint'])
+            if checkpoint.exists():
+                self.agent = type(self.agent).load(checkpoint)
+                self.get_logger().info(f'loaded {checkpoint}')
+            self.checkpoint_writer = BackgroundFileWriter(checkpoint)
         self.period_s = float(p['control_period_s'])
         m.period_ns(self.period_s)                 # rejects a non-positive period
         self.speed_m_s = STEP_PX / PX_PER_M / self.period_s
