@@ -38,6 +38,7 @@ from sim_node.scenario import SCHEDULES, load_scenario
 from sim_node.world import STEP_LIMIT, Outcome, World
 from snn_nav.nodes import messages as m
 from snn_nav.nodes.runtime import BaseNode, Param, main as run_node
+from snn_nav.scheduling import Role
 from snn_nav.seeds import stream
 
 MODES = ('lockstep', 'realtime')
@@ -46,6 +47,7 @@ MODES = ('lockstep', 'realtime')
 class SimNode(BaseNode):
     """The simulated robot and arena of one scenario, on ROS topics."""
     EXECUTABLE = 'sim_node'
+    ROLE = Role.STEPPER
     PARAMETERS = (
         Param('scenario', '1', 'scenario number (1), name (scenario1) or YAML path'),
         Param('seed', 0, 'session seed; the world draws start poses from its world stream'),

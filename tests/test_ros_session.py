@@ -93,6 +93,42 @@ def test_the_realtime_launcher_runs_every_node_under_sched_fifo_to_the_same_resu
         'S4', 1, 1, SHORT_STEP_LIMIT, tmp_path)
 
 
+def scheduling_of(pid):
+    """(main thread's policy, {policies of its Fast DDS threads}) of a running node."""
+    dds = set()
+    for tid in os.listdir(f'/proc/{pid}/task'):
+        with open(f'/proc/{pid}/task/{tid}/comm') as comm:
+            if comm.read().startswith('dds.'):
+                dds.add(os.sched_getscheduler(int(tid)))
+    return os.sched_getscheduler(pid), dds
+
+
+def test_under_normal_scheduling_only_the_loop_preempts_the_sim(ros_domain, spawn, tmp_path):
+    """The side nodes run SCHED_BATCH, and so do the sim's Fast DDS threads; the sim's
+    executor thread and all of the controller stay normal (snn_nav.scheduling). Read
+    once trial 1 is over, every node being up; the slow reward node keeps trial 2 going
+    meanwhile."""
+    out = tmp_path / 'ros'
+    process = spawn(launcher('S4', out, '--reward-latency-s', '0.3', learn=1, test=1,
+                             step_limit=SLOW_STEP_LIMIT),
+                    stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    lines, pids, seen = [], {}, None
+    for line in process.stderr:
+        lines.append(line)
+        started = re.search(r'started (\w+) \(pid (\d+)\)', line)
+        if started:
+            pids[started.group(1)] = int(started.group(2))
+        if 'trial 1/2' in line:
+            seen = {name: scheduling_of(pid) for name, pid in pids.items()}
+            break
+    rest = process.stderr.read()
+    process.wait(timeout=240)
+    assert process.returncode == 0, ''.join(lines) + rest
+    batch, normal = os.SCHED_BATCH, os.SCHED_OTHER
+    assert seen == {'sim': (normal, {batch}), 'snn_controller': (normal, {normal}),
+                    'conductor': (batch, {batch}), 'reward': (batch, {batch})}
+
+
 def test_a_realtime_priority_out_of_range_is_refused_naming_it(tmp_path):
     run = subprocess.run(launcher('Q', tmp_path, '--realtime-priority', '100'),
                          capture_output=True, text=True, timeout=60)

@@ -34,6 +34,7 @@ from snn_nav import config
 from snn_nav.experiment import movement_threshold_deg, session_phases, session_result
 from snn_nav.nodes import messages as m
 from snn_nav.nodes.runtime import BaseNode, Param, main as run_node
+from snn_nav.scheduling import Role
 from snn_nav.trial_rebuild import TrialRebuilder
 
 CONTROLLER_OF_METHOD = {'Q': 'qlearning'}
@@ -54,6 +55,7 @@ def trial_plan(phases):
 class ConductorNode(BaseNode):
     """Runs the learning and testing trials of one session and writes result.json."""
     EXECUTABLE = 'conductor_node'
+    ROLE = Role.SIDE            # follows the steps; the loop waits for it only at trial ends
     PARAMETERS = (
         Param('method', 'S4', 'Q | S1 | S2 | S3 | S4 (picks the controller node)'),
         Param('scenario', '1', 'scenario number, name or YAML path (as given to sim_node)'),

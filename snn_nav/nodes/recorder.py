@@ -28,6 +28,7 @@ from std_msgs.msg import String
 from snn_nav.bag_writer import BagWriteError, BagWriter, offered_qos
 from snn_nav.mcap_schema import SchemaError, message_class
 from snn_nav.message_time import MessageClock
+from snn_nav.scheduling import Role, scheduled_as
 from snn_nav.nodes import messages as m
 from snn_nav.nodes.runtime import Param
 
@@ -186,7 +187,8 @@ def main(argv=None):
     stop = []
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda number, frame: stop.append(number))
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    with scheduled_as(Role.SIDE):         # every thread of it, the node's included
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     try:
         node = RecorderNode(parameter_overrides=overrides)
     except (BagWriteError, ValueError) as error:

@@ -16,11 +16,13 @@ from snn_nav import config
 from snn_nav.nodes import messages as m
 from snn_nav.nodes.runtime import BaseNode, Param, main as run_node
 from snn_nav.rewards import group_rewards
+from snn_nav.scheduling import Role
 
 
 class RewardNode(BaseNode):
     """Per-step rewards of every synapse group of an SNN method."""
     EXECUTABLE = 'reward_node'
+    ROLE = Role.SIDE            # pipelined: its reward is due only after the next command
     PARAMETERS = (
         Param('method', 'S4', 'SNN preset whose reward settings apply: S1 | S2 | S3 | S4'),
         Param('config', '', 'YAML of overrides of the preset (empty: none)'),

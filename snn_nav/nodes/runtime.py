@@ -4,6 +4,7 @@ Parameters are declared from one table per node (name, default, description,
 whether it may change while running), so `--help` lists exactly what
 `--ros-args -p name:=value` or `--params-file FILE.yaml` can set.
 The loop is `EventsExecutor.spin_once` (its `spin()` hangs in these wheels).
+A node starts its middleware threads as its ROLE in the loop asks (`scheduling`).
 """
 import argparse
 import sys
@@ -14,6 +15,8 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
+
+from snn_nav.scheduling import Role, scheduled_as
 
 SPIN_TIMEOUT_S = 0.1
 
@@ -40,6 +43,7 @@ class BaseNode(Node):
     """A node with a PARAMETERS table (self.params) that may end itself (finished)."""
     EXECUTABLE = ''
     PARAMETERS = ()
+    ROLE = Role.LOOP
 
     def __init__(self, name):
         super().__init__(name)
@@ -77,10 +81,11 @@ def main(node_class, argv=None):
     user_args = argv[1:argv.index('--ros-args')] if '--ros-args' in argv else argv[1:]
     _help_parser(node_class.EXECUTABLE, node_class.__doc__.strip().splitlines()[0],
                  node_class.PARAMETERS).parse_args(user_args)
-    rclpy.init(args=argv)
     node = None
     try:
-        node = node_class()
+        with scheduled_as(node_class.ROLE):
+            rclpy.init(args=argv)
+            node = node_class()
         executor = EventsExecutor()
         executor.add_node(node)
         while rclpy.ok() and not node.finished:

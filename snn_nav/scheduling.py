@@ -1,0 +1,48 @@
+"""Which threads may preempt the loop's step under normal scheduling: none but the loop's.
+
+A control step is a hand-off between two executor threads: the sim's (the command
+in, the world's step, the step's messages out) and the controller's (the messages
+in, the window, the command out). Under normal scheduling (CFS / EEVDF) a thread
+woken on a busy core preempts the one running there, and many wake during a step:
+the reward node, the conductor and the recorder on each step message, and the sim's
+own Fast DDS threads (its event thread on each burst of publishes, its receive
+threads on the readers' acknowledgements). Each preemption stretches the sim's step
+by a context switch or two. SCHED_BATCH threads never preempt on wakeup and keep
+their full share of the CPU, so:
+- a side node (not on the hand-off) runs SCHED_BATCH, every thread of it;
+- the sim's middleware threads run SCHED_BATCH, its executor thread normally.
+The controller's middleware threads deliver what its executor waits for: they stay
+as they are. Under SCHED_FIFO (the launcher's --realtime-priority) threads of one
+priority do not preempt each other anyway, and nothing here changes a thing.
+"""
+import contextlib
+import os
+from enum import Enum
+
+
+class Role(Enum):
+    """A node's place in the lockstep loop, which decides how its threads are scheduled."""
+    LOOP = 'loop'              # on the hand-off, middleware included (the controller)
+    STEPPER = 'stepper'        # on the hand-off; its middleware threads are not (the sim)
+    SIDE = 'side'              # beside it (reward node, conductor, recorder)
+
+
+def _normally_scheduled():
+    return os.sched_getscheduler(0) == os.SCHED_OTHER
+
+
+@contextlib.contextmanager
+def scheduled_as(role):
+    """Start the node of `role` in this block (rclpy.init and the node's construction,
+    where Fast DDS starts its threads, which inherit their creator's policy)."""
+    if role is Role.LOOP or not _normally_scheduled():
+        yield
+        return
+    os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
+    if role is Role.SIDE:
+        yield
+        return
+    try:
+        yield
+    finally:                    # the executor thread itself is back to normal
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
