@@ -10,6 +10,8 @@ Both runs must give the same result.json, or the figure means nothing.
 All of that is done twice: with normal scheduling, and with both sides under
 SCHED_FIFO (the launcher's --realtime-priority, the bench's own process for the
 in-process runs) where that is permitted; --json writes both figures' dicts as a list.
+With two CPUs or more the controller gets one of its own (the launcher's
+--controller-cpu), as the one-process loop has the one it runs on.
 """
 import json
 import os
@@ -36,12 +38,20 @@ def in_process_s():
     return time.perf_counter() - start, result
 
 
-def ros_s(out_dir, priority):
+def controller_cpu():
+    """The controller's CPU (the highest of this process's), None with only one."""
+    cpus = os.sched_getaffinity(0)
+    return max(cpus) if len(cpus) > 1 else None
+
+
+def ros_s(out_dir, priority, cpu):
     """(session_wall_s of the ROS stack, result) from one launcher run."""
     argv = [sys.executable, '-m', 'snn_nav.launch', '--isolated', '--method', METHOD,
             '--scenario', SCENARIO, '--seed', str(SEED), '--learn', str(N_LEARN),
             '--test', str(N_TEST), '--out', str(out_dir),
             '--realtime-priority', str(priority)]
+    if cpu is not None:
+        argv += ['--controller-cpu', str(cpu)]
     run = subprocess.run(argv, capture_output=True, text=True)
     if run.returncode != 0:
         raise RuntimeError(f'the ROS stack failed (exit {run.returncode}):\n{run.stderr[-3000:]}')
@@ -58,7 +68,7 @@ def measure(priority=0):
             return None
         before_s, result = in_process_s()
     with tempfile.TemporaryDirectory() as out_dir:
-        ros_wall_s, ros_result = ros_s(out_dir, priority)
+        ros_wall_s, ros_result = ros_s(out_dir, priority, controller_cpu())
     with realtime_scheduling(priority):
         after_s, _ = in_process_s()
     in_process_wall_s = (before_s + after_s) / 2.0
@@ -69,6 +79,7 @@ def measure(priority=0):
             'ros_over_in_process': ros_wall_s / in_process_wall_s,
             'ros_ms_per_step_overhead': 1e3 * (ros_wall_s - in_process_wall_s) / steps,
             'same_result': ros_result == json.loads(json.dumps(result)),
+            'controller_cpu': controller_cpu(),
             'load_average_1min': os.getloadavg()[0], 'cpus': os.cpu_count()}
 
 
@@ -85,6 +96,9 @@ def cli_bench_ros(args):
         print(f'    ROS / in-process = {figures["ros_over_in_process"]:.2f} (target <= 1.5); '
               f'{figures["ros_ms_per_step_overhead"]:.2f} ms per step over DDS; '
               f'same result.json: {figures["same_result"]}')
+    if runs[-1]['controller_cpu'] is not None:
+        print(f'  (the controller on CPU {runs[-1]["controller_cpu"]}, the other nodes on '
+              'the other CPUs)')
     print(f'  (load average {runs[-1]["load_average_1min"]:.1f} on {runs[-1]["cpus"]} CPUs: '
           'the ROS stack is 4 processes, so a busy machine inflates the ratio)')
     if args.json:

@@ -10,6 +10,8 @@ non-zero naming it.
 --realtime-priority runs the stack under SCHED_FIFO, as real-time ROS 2 control loops
 run: on a machine with fewer cores than nodes, a node woken by a message then waits
 for a free core instead of preempting the sim in the middle of its step's publishes.
+--controller-cpu gives the controller a CPU of its own (the other nodes share the
+rest): its window then runs as undisturbed as the one-process loop's does.
 """
 import argparse
 import contextlib
@@ -31,6 +33,7 @@ NODE_MODULES = {
     'snn_controller': 'snn_nav.nodes.controller', 'qlearning': 'snn_nav.nodes.qlearning',
     'conductor': 'snn_nav.nodes.conductor', 'recorder': 'snn_nav.nodes.recorder',
 }
+CONTROLLERS = ('snn_controller', 'qlearning')
 PARAMS_FILES = {'sim': 'sim_node.yaml', 'reward': 'reward_node.yaml',
                 'snn_controller': 'snn_controller_node.yaml',
                 'qlearning': 'qlearning_node.yaml', 'conductor': 'conductor_node.yaml'}
@@ -195,12 +198,37 @@ def wait_for_end(processes, finisher):
         time.sleep(POLL_S)
 
 
-def supervise(commands, finisher='conductor', last=('recorder',)):
+def cpu_sets(names, controller_cpu):
+    """{node name: CPUs it may run on}: the controller alone on `controller_cpu`, the
+    others on the remaining CPUs of this process; {} for None (no pinning)."""
+    if controller_cpu is None:
+        return {}
+    allowed = os.sched_getaffinity(0)
+    others = allowed - {controller_cpu}
+    if controller_cpu not in allowed or not others:
+        raise SystemExit(f'run_experiment: --controller-cpu must be one of CPUs '
+                         f'{sorted(allowed)} and leave another for the other nodes, '
+                         f'got {controller_cpu}')
+    return {name: {controller_cpu} if name in CONTROLLERS else others for name in names}
+
+
+def _starter(cpus):
+    """preexec_fn of a node: it dies with the launcher, on `cpus` if given."""
+    def start():
+        _die_with_launcher()
+        if cpus:
+            os.sched_setaffinity(0, cpus)
+    return start
+
+
+def supervise(commands, finisher='conductor', last=('recorder',), cpus=None):
     """Run every command until `finisher` exits or another one dies; the exit code.
+    cpus: {node name: CPUs} for the nodes to pin (cpu_sets).
 
     Whatever happens, every process started is stopped before this returns; a node that
     does not stop cleanly on SIGINT is named.
     """
+    cpus = cpus or {}
     processes = {}
     order = [name for name in commands if name not in last] + [n for n in last if n in commands]
     code = 1
@@ -209,7 +237,7 @@ def supervise(commands, finisher='conductor', last=('recorder',)):
     try:
         for name, argv in commands.items():
             processes[name] = subprocess.Popen(argv, start_new_session=True,
-                                               preexec_fn=_die_with_launcher)
+                                               preexec_fn=_starter(cpus.get(name)))
             print(f'run_experiment: started {name} (pid {processes[name].pid})', file=sys.stderr,
                   flush=True)
         code = wait_for_end(processes, finisher)
@@ -254,6 +282,9 @@ def build_parser():
     parser.add_argument('--realtime-priority', type=int, default=0, metavar='PRIO',
                         help='run every node under SCHED_FIFO at PRIO (needs root or an '
                         'rtprio limit; 0, the default: normal scheduling)')
+    parser.add_argument('--controller-cpu', type=int, metavar='CPU',
+                        help='pin the controller to CPU and the other nodes to the other '
+                        'CPUs (default: no pinning)')
     return parser
 
 
@@ -266,8 +297,10 @@ def main(argv=None):
         return run_forwarding_signals(isolation.isolated_command(inner), isolation.isolated_env())
     Path(args.out).mkdir(parents=True, exist_ok=True)
     (Path(args.out) / 'agent.npz').unlink(missing_ok=True)
+    commands = stack_commands(args)
+    cpus = cpu_sets(commands, args.controller_cpu)
     with realtime_scheduling(args.realtime_priority):
-        return supervise(stack_commands(args))
+        return supervise(commands, cpus=cpus)
 
 
 if __name__ == '__main__':

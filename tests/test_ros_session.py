@@ -105,12 +105,14 @@ def scheduling_of(pid):
 
 def test_under_normal_scheduling_only_the_loop_preempts_the_sim(ros_domain, spawn, tmp_path):
     """The side nodes run SCHED_BATCH, and so do the sim's Fast DDS threads; the sim's
-    executor thread and all of the controller stay normal (snn_nav.scheduling). Read
-    once trial 1 is over, every node being up; the slow reward node keeps trial 2 going
-    meanwhile."""
+    executor thread and all of the controller stay normal (snn_nav.scheduling); with
+    --controller-cpu the controller has that CPU to itself. Read once trial 1 is over,
+    every node being up; the slow reward node keeps trial 2 going meanwhile."""
     out = tmp_path / 'ros'
-    process = spawn(launcher('S4', out, '--reward-latency-s', '0.3', learn=1, test=1,
-                             step_limit=SLOW_STEP_LIMIT),
+    cpus = os.sched_getaffinity(0)
+    pinning = ('--controller-cpu', str(max(cpus))) if len(cpus) > 1 else ()
+    process = spawn(launcher('S4', out, '--reward-latency-s', '0.3', *pinning, learn=1,
+                             test=1, step_limit=SLOW_STEP_LIMIT),
                     stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     lines, pids, seen = [], {}, None
     for line in process.stderr:
@@ -120,6 +122,7 @@ def test_under_normal_scheduling_only_the_loop_preempts_the_sim(ros_domain, spaw
             pids[started.group(1)] = int(started.group(2))
         if 'trial 1/2' in line:
             seen = {name: scheduling_of(pid) for name, pid in pids.items()}
+            affinity = {name: os.sched_getaffinity(pid) for name, pid in pids.items()}
             break
     rest = process.stderr.read()
     process.wait(timeout=240)
@@ -127,6 +130,18 @@ def test_under_normal_scheduling_only_the_loop_preempts_the_sim(ros_domain, spaw
     batch, normal = os.SCHED_BATCH, os.SCHED_OTHER
     assert seen == {'sim': (normal, {batch}), 'snn_controller': (normal, {normal}),
                     'conductor': (batch, {batch}), 'reward': (batch, {batch})}
+    if pinning:
+        controller_cpu = {max(cpus)}
+        assert affinity == {'snn_controller': controller_cpu,
+                            **dict.fromkeys(('sim', 'conductor', 'reward'), cpus - controller_cpu)}
+
+
+def test_a_controller_cpu_outside_this_machine_is_refused_naming_it(tmp_path):
+    run = subprocess.run(launcher('Q', tmp_path, '--controller-cpu', '4096'),
+                         capture_output=True, text=True, timeout=60)
+    assert run.returncode != 0
+    assert '--controller-cpu must be one of CPUs' in run.stderr
+    assert 'got 4096' in run.stderr
 
 
 def test_a_realtime_priority_out_of_range_is_refused_naming_it(tmp_path):
