@@ -295,10 +295,10 @@ def main(argv=None):
         inner = [sys.executable, '-m', 'snn_nav.launch',
                  *[arg for arg in argv if arg != '--isolated']]
         return run_forwarding_signals(isolation.isolated_command(inner), isolation.isolated_env())
+    commands = stack_commands(args)
+    cpus = cpu_sets(commands, args.controller_cpu)        # refused before out/ is touched
     Path(args.out).mkdir(parents=True, exist_ok=True)
     (Path(args.out) / 'agent.npz').unlink(missing_ok=True)
-    commands = stack_commands(args)
-    cpus = cpu_sets(commands, args.controller_cpu)
     with realtime_scheduling(args.realtime_priority):
         return supervise(commands, cpus=cpus)
 

@@ -27,15 +27,11 @@ class Role(Enum):
     SIDE = 'side'              # beside it (reward node, conductor, recorder)
 
 
-def _normally_scheduled():
-    return os.sched_getscheduler(0) == os.SCHED_OTHER
-
-
 @contextlib.contextmanager
 def scheduled_as(role):
     """Start the node of `role` in this block (rclpy.init and the node's construction,
     where Fast DDS starts its threads, which inherit their creator's policy)."""
-    if role is Role.LOOP or not _normally_scheduled():
+    if role is Role.LOOP or os.sched_getscheduler(0) != os.SCHED_OTHER:
         yield
         return
     os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
