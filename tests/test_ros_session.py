@@ -65,6 +65,24 @@ def test_ros_session_follows_the_in_process_trajectory(ros_domain, spawn, tmp_pa
     assert json.loads((out / 'timing.json').read_text())['session_wall_s'] > 0
 
 
+def watch_launcher(process, sample):
+    """Read the launcher's log as it comes, with the pids of the nodes started so far:
+    sample(pids, line) returns what to keep, or None to read on. (What was kept, the
+    whole log) once the launcher has exited."""
+    lines, pids, kept = [], {}, None
+    for line in process.stderr:
+        lines.append(line)
+        started = re.search(r'started (\w+) \(pid (\d+)\)', line)
+        if started:
+            pids[started.group(1)] = int(started.group(2))
+        kept = sample(pids, line)
+        if kept is not None:
+            break
+    rest = process.stderr.read()
+    process.wait(timeout=240)
+    return kept, ''.join(lines) + rest
+
+
 def test_the_realtime_launcher_runs_every_node_under_sched_fifo_to_the_same_result(
         ros_domain, spawn, tmp_path):
     """--realtime-priority puts every node under SCHED_FIFO (where that is not permitted,
@@ -73,22 +91,13 @@ def test_the_realtime_launcher_runs_every_node_under_sched_fifo_to_the_same_resu
     process = spawn(launcher('S4', out, '--realtime-priority', '10', learn=1, test=1,
                              step_limit=SHORT_STEP_LIMIT),
                     stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    lines, policies = [], {}
-    for line in process.stderr:
-        lines.append(line)
-        started = re.search(r'started (\w+) \(pid (\d+)\)', line)
-        if started:
-            policies[started.group(1)] = os.sched_getscheduler(int(started.group(2)))
-        if len(policies) == 4:
-            break
-    rest = process.stderr.read()
-    process.wait(timeout=240)
-    log = ''.join(lines) + rest
+    policies, log = watch_launcher(process, lambda pids, line: {
+        name: os.sched_getscheduler(pid) for name, pid in pids.items()} if len(pids) == 4
+        else None)
     assert process.returncode == 0, log
-    permitted = 'is not permitted here' not in log
-    expected_policy = os.SCHED_FIFO if permitted else os.SCHED_OTHER
-    assert policies == dict.fromkeys(('sim', 'snn_controller', 'conductor', 'reward'),
-                                     expected_policy), log
+    if 'is not permitted here' not in log:          # else: normal scheduling, tested below
+        assert policies == dict.fromkeys(('sim', 'snn_controller', 'conductor', 'reward'),
+                                         os.SCHED_FIFO), log
     assert json.loads((out / 'result.json').read_text()) == in_process(
         'S4', 1, 1, SHORT_STEP_LIMIT, tmp_path)
 
@@ -114,26 +123,19 @@ def test_under_normal_scheduling_only_the_loop_preempts_the_sim(ros_domain, spaw
     process = spawn(launcher('S4', out, '--reward-latency-s', '0.3', *pinning, learn=1,
                              test=1, step_limit=SLOW_STEP_LIMIT),
                     stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    lines, pids, seen = [], {}, None
-    for line in process.stderr:
-        lines.append(line)
-        started = re.search(r'started (\w+) \(pid (\d+)\)', line)
-        if started:
-            pids[started.group(1)] = int(started.group(2))
-        if 'trial 1/2' in line:
-            seen = {name: scheduling_of(pid) for name, pid in pids.items()}
-            affinity = {name: os.sched_getaffinity(pid) for name, pid in pids.items()}
-            break
-    rest = process.stderr.read()
-    process.wait(timeout=240)
-    assert process.returncode == 0, ''.join(lines) + rest
+    seen, log = watch_launcher(process, lambda pids, line: {
+        name: (scheduling_of(pid), os.sched_getaffinity(pid)) for name, pid in pids.items()}
+        if 'trial 1/2' in line else None)
+    assert process.returncode == 0, log
     batch, normal = os.SCHED_BATCH, os.SCHED_OTHER
-    assert seen == {'sim': (normal, {batch}), 'snn_controller': (normal, {normal}),
-                    'conductor': (batch, {batch}), 'reward': (batch, {batch})}
+    assert {name: policies for name, (policies, _) in seen.items()} == {
+        'sim': (normal, {batch}), 'snn_controller': (normal, {normal}),
+        'conductor': (batch, {batch}), 'reward': (batch, {batch})}
     if pinning:
         controller_cpu = {max(cpus)}
-        assert affinity == {'snn_controller': controller_cpu,
-                            **dict.fromkeys(('sim', 'conductor', 'reward'), cpus - controller_cpu)}
+        assert {name: affinity for name, (_, affinity) in seen.items()} == {
+            'snn_controller': controller_cpu,
+            **dict.fromkeys(('sim', 'conductor', 'reward'), cpus - controller_cpu)}
 
 
 def test_a_controller_cpu_outside_this_machine_is_refused_naming_it(tmp_path):
