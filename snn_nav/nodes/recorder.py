@@ -28,9 +28,9 @@ from std_msgs.msg import String
 from snn_nav.bag_writer import BagWriteError, BagWriter, offered_qos
 from snn_nav.mcap_schema import SchemaError, message_class
 from snn_nav.message_time import MessageClock
-from snn_nav.scheduling import Role, scheduled_as
 from snn_nav.nodes import messages as m
 from snn_nav.nodes.runtime import Param
+from snn_nav.scheduling import Role, scheduled_as
 
 PARAMETERS = (
     Param('output', 'bags/run.mcap', 'MCAP file to write (overwritten)'),

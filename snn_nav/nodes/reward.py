@@ -22,7 +22,7 @@ from snn_nav.scheduling import Role
 class RewardNode(BaseNode):
     """Per-step rewards of every synapse group of an SNN method."""
     EXECUTABLE = 'reward_node'
-    ROLE = Role.SIDE            # pipelined: its reward is due only after the next command
+    ROLE = Role.SIDE            # pipelined: a step's reward is due after its command
     PARAMETERS = (
         Param('method', 'S4', 'SNN preset whose reward settings apply: S1 | S2 | S3 | S4'),
         Param('config', '', 'YAML of overrides of the preset (empty: none)'),
