@@ -11,9 +11,11 @@ by a context switch or two. SCHED_BATCH threads never preempt on wakeup and keep
 their full share of the CPU, so:
 - a side node (not on the hand-off) runs SCHED_BATCH, every thread of it;
 - the sim's middleware threads run SCHED_BATCH, its executor thread normally.
-The controller's middleware threads deliver what its executor waits for: they stay
-as they are. Under SCHED_FIFO (the launcher's --realtime-priority) threads of one
-priority do not preempt each other anyway, and nothing here changes a thing.
+The controller's middleware threads deliver what its executor waits for: on another
+CPU they do so while it computes, so they stay as they are, unless the controller has
+one CPU to itself (the launcher's --controller-cpu): there they could only cut into
+its window, and they run SCHED_BATCH too. Under SCHED_FIFO (--realtime-priority)
+threads of one priority do not preempt each other anyway, and nothing here changes.
 """
 import contextlib
 import os
@@ -22,7 +24,8 @@ from enum import Enum
 
 class Role(Enum):
     """A node's place in the lockstep loop, which decides how its threads are scheduled."""
-    LOOP = 'loop'              # on the hand-off, middleware included (the controller)
+    LOOP = 'loop'              # on the hand-off, and so is its middleware (the controller),
+                               # unless it is alone on one CPU: then like a STEPPER
     STEPPER = 'stepper'        # on the hand-off; its middleware threads are not (the sim)
     SIDE = 'side'              # beside it (reward node, conductor, recorder)
 
@@ -31,7 +34,8 @@ class Role(Enum):
 def scheduled_as(role):
     """Start the node of `role` in this block (rclpy.init and the node's construction,
     where Fast DDS starts its threads, which inherit their creator's policy)."""
-    if role is Role.LOOP or os.sched_getscheduler(0) != os.SCHED_OTHER:
+    middleware_beside = role is Role.LOOP and len(os.sched_getaffinity(0)) > 1
+    if middleware_beside or os.sched_getscheduler(0) != os.SCHED_OTHER:
         yield
         return
     os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))

@@ -114,9 +114,10 @@ def scheduling_of(pid):
 
 def test_under_normal_scheduling_only_the_loop_preempts_the_sim(ros_domain, spawn, tmp_path):
     """The side nodes run SCHED_BATCH, and so do the sim's Fast DDS threads; the sim's
-    executor thread and all of the controller stay normal (snn_nav.scheduling); with
-    --controller-cpu the controller has that CPU to itself. Read once trial 1 is over,
-    every node being up; the slow reward node keeps trial 2 going meanwhile."""
+    executor thread and the controller's stay normal (snn_nav.scheduling); with
+    --controller-cpu the controller has that CPU to itself, and its Fast DDS threads run
+    SCHED_BATCH. Read once trial 1 is over, every node being up; the slow reward node
+    keeps trial 2 going meanwhile."""
     out = tmp_path / 'ros'
     cpus = os.sched_getaffinity(0)
     pinning = ('--controller-cpu', str(max(cpus))) if len(cpus) > 1 else ()
@@ -129,7 +130,7 @@ def test_under_normal_scheduling_only_the_loop_preempts_the_sim(ros_domain, spaw
     assert process.returncode == 0, log
     batch, normal = os.SCHED_BATCH, os.SCHED_OTHER
     assert {name: policies for name, (policies, _) in seen.items()} == {
-        'sim': (normal, {batch}), 'snn_controller': (normal, {normal}),
+        'sim': (normal, {batch}), 'snn_controller': (normal, {batch if pinning else normal}),
         'conductor': (batch, {batch}), 'reward': (batch, {batch})}
     if pinning:
         controller_cpu = {max(cpus)}

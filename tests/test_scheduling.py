@@ -40,7 +40,18 @@ def test_a_side_node_runs_batch_altogether():
 
 
 def test_a_loop_node_is_left_as_it_is():
+    if len(os.sched_getaffinity(0)) == 1:
+        pytest.skip('one CPU here: a loop node is alone on it')
     assert policies(Role.LOOP) == {'started': os.SCHED_OTHER, 'caller': os.SCHED_OTHER}
+
+
+def _one_cpu():
+    os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
+
+
+def test_a_loop_node_alone_on_a_cpu_starts_its_threads_batch():
+    assert policies(Role.LOOP, preexec_fn=_one_cpu) == {'started': os.SCHED_BATCH,
+                                                       'caller': os.SCHED_OTHER}
 
 
 def _fifo():
