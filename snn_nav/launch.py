@@ -27,13 +27,13 @@ from sim_node.scenario import load_scenario
 from snn_nav import isolation
 from snn_nav.cli import add_session_arguments
 from snn_nav.experiment import session_phases
+from snn_nav.wire import controller_node_name
 
 NODE_MODULES = {
     'sim': 'sim_node.node', 'reward': 'snn_nav.nodes.reward',
     'snn_controller': 'snn_nav.nodes.controller', 'qlearning': 'snn_nav.nodes.qlearning',
     'conductor': 'snn_nav.nodes.conductor', 'recorder': 'snn_nav.nodes.recorder',
 }
-CONTROLLERS = ('snn_controller', 'qlearning')
 PARAMS_FILES = {'sim': 'sim_node.yaml', 'reward': 'reward_node.yaml',
                 'snn_controller': 'snn_controller_node.yaml',
                 'qlearning': 'qlearning_node.yaml', 'conductor': 'conductor_node.yaml'}
@@ -86,7 +86,7 @@ def stack_commands(args):
     schedule, learning = first_trial_settings(args.method, args.scenario, args.learn, args.test)
     common = {'seed': args.seed, 'control_period_s': args.control_period_s}
     config = {'config': str(Path(args.config).resolve())} if args.config else {}
-    controller = 'qlearning' if args.method == 'Q' else 'snn_controller'
+    controller = controller_node_name(args.method)
     controller_params = {**common, **config, 'learning': learning,
                          'checkpoint': str(out / 'agent.npz')}
     if args.method != 'Q':
@@ -198,8 +198,8 @@ def wait_for_end(processes, finisher):
         time.sleep(POLL_S)
 
 
-def cpu_sets(names, controller_cpu):
-    """{node name: CPUs it may run on}: the controller alone on `controller_cpu`, the
+def cpu_sets(names, controller, controller_cpu):
+    """{node name: CPUs it may run on}: node `controller` alone on `controller_cpu`, the
     others on the remaining CPUs of this process; {} for None (no pinning)."""
     if controller_cpu is None:
         return {}
@@ -209,7 +209,7 @@ def cpu_sets(names, controller_cpu):
         raise SystemExit(f'run_experiment: --controller-cpu must be one of CPUs '
                          f'{sorted(allowed)} and leave another for the other nodes, '
                          f'got {controller_cpu}')
-    return {name: {controller_cpu} if name in CONTROLLERS else others for name in names}
+    return {name: {controller_cpu} if name == controller else others for name in names}
 
 
 def _starter(cpus):
@@ -296,7 +296,8 @@ def main(argv=None):
                  *[arg for arg in argv if arg != '--isolated']]
         return run_forwarding_signals(isolation.isolated_command(inner), isolation.isolated_env())
     commands = stack_commands(args)
-    cpus = cpu_sets(commands, args.controller_cpu)        # refused before out/ is touched
+    cpus = cpu_sets(commands, controller_node_name(args.method),
+                    args.controller_cpu)                   # refused before out/ is touched
     Path(args.out).mkdir(parents=True, exist_ok=True)
     (Path(args.out) / 'agent.npz').unlink(missing_ok=True)
     with realtime_scheduling(args.realtime_priority):

@@ -46,6 +46,7 @@ SPIKE_COUNTS = '/snn/spike_counts'
 RESET_SERVICE = '/sim/reset'
 
 SIM_NODE = 'sim'
+_CONTROLLER_NODES = {'Q': 'qlearning'}          # every SNN method: snn_controller
 ODOM_FRAME = 'odom'
 BASE_FRAME = 'base_link'
 
@@ -60,6 +61,11 @@ TARGET_RANGE_M = TARGET_RANGE_PX / PX_PER_M
 OUTCOME_LEVELS = {outcome: level[0] for outcome, level in (
     ('running', DiagnosticStatus.OK), ('arrival', DiagnosticStatus.OK),
     ('timeout', DiagnosticStatus.WARN), ('collision', DiagnosticStatus.ERROR))}
+
+
+def controller_node_name(method):
+    """The name of the node that runs `method`'s agent."""
+    return _CONTROLLER_NODES.get(method, 'snn_controller')
 
 
 # --- time -----------------------------------------------------------------------------

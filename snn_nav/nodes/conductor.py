@@ -37,13 +37,7 @@ from snn_nav.nodes.runtime import BaseNode, Param, main as run_node
 from snn_nav.scheduling import Role
 from snn_nav.trial_rebuild import TrialRebuilder
 
-CONTROLLER_OF_METHOD = {'Q': 'qlearning'}
-DEFAULT_CONTROLLER = 'snn_controller'
 READY_POLL_S = 0.1
-
-
-def controller_node_name(method):
-    return CONTROLLER_OF_METHOD.get(method, DEFAULT_CONTROLLER)
 
 
 def trial_plan(phases):
@@ -83,7 +77,7 @@ class ConductorNode(BaseNode):
         self.movement_threshold_deg = movement_threshold_deg(
             config.method_config(self.method, overrides))
         self.rebuilder = TrialRebuilder(float(p['control_period_s']), self.movement_threshold_deg)
-        self.controller = controller_node_name(self.method)
+        self.controller = m.controller_node_name(self.method)
         self.trials = []
         self.trials_ended = None       # the controller's count; None until the loop is live
         self.started = False
