@@ -67,8 +67,9 @@ def measure(priority=0):
         if priority and not realtime:
             return None
         before_s, result = in_process_s()
+    cpu = controller_cpu()
     with tempfile.TemporaryDirectory() as out_dir:
-        ros_wall_s, ros_result = ros_s(out_dir, priority, controller_cpu())
+        ros_wall_s, ros_result = ros_s(out_dir, priority, cpu)
     with realtime_scheduling(priority):
         after_s, _ = in_process_s()
     in_process_wall_s = (before_s + after_s) / 2.0
@@ -79,7 +80,7 @@ def measure(priority=0):
             'ros_over_in_process': ros_wall_s / in_process_wall_s,
             'ros_ms_per_step_overhead': 1e3 * (ros_wall_s - in_process_wall_s) / steps,
             'same_result': ros_result == json.loads(json.dumps(result)),
-            'controller_cpu': controller_cpu(),
+            'controller_cpu': cpu,
             'load_average_1min': os.getloadavg()[0], 'cpus': os.cpu_count()}
 
 

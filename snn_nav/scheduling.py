@@ -39,10 +39,8 @@ def scheduled_as(role):
         yield
         return
     os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
-    if role is Role.SIDE:
-        yield
-        return
     try:
         yield
-    finally:                    # the executor thread itself is back to normal
-        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    finally:
+        if role is not Role.SIDE:       # the executor thread itself is back to normal
+            os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
