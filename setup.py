@@ -1,7 +1,7 @@
 """ament_python package snn_nav: the SNN core, the simulator and their ROS 2 nodes."""
 from pathlib import Path
 
-from setuptools import setup
+from setuptools import find_packages, setup
 
 PACKAGE = 'snn_nav'
 HERE = Path(__file__).parent
@@ -23,19 +23,19 @@ def share(folder, pattern):
 
 CONSOLE_SCRIPTS = [
     'snn-nav = snn_nav.cli:main',
-    'recorder_node = snn_nav.nodes.recorder:main',
+    'recorder_node = snn_nav.ros.nodes.recorder:main',
     'sim_node = sim_node.node:main',
-    'snn_controller_node = snn_nav.nodes.controller:main',
-    'reward_node = snn_nav.nodes.reward:main',
-    'qlearning_node = snn_nav.nodes.qlearning:main',
-    'conductor_node = snn_nav.nodes.conductor:main',
+    'snn_controller_node = snn_nav.ros.nodes.controller:main',
+    'reward_node = snn_nav.ros.nodes.reward:main',
+    'qlearning_node = snn_nav.ros.nodes.qlearning:main',
+    'conductor_node = snn_nav.ros.nodes.conductor:main',
 ]
 
 setup(
     name=PACKAGE,
     version=version(),
-    packages=['snn_nav', 'snn_nav.nodes', 'sim_node'],
-    package_data={'sim_node': ['scenarios/*.yaml'], 'snn_nav': ['presets/*.yaml']},
+    packages=find_packages(include=['snn_nav', 'snn_nav.*', 'sim_node']),
+    package_data={'sim_node': ['scenarios/*.yaml'], 'snn_nav.snn': ['presets/*.yaml']},
     data_files=[
         ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
         (f'share/{PACKAGE}', ['package.xml']),

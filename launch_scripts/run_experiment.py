@@ -6,11 +6,11 @@
                     [--controller-cpu CPU]
 
 Writes DIR/result.json (the same as `snn-nav run`) and DIR/agent.npz; exits non-zero,
-naming the node, if any node dies. See snn_nav/launch.py and README "Running over ROS 2".
+naming the node, if any node dies. See snn_nav/ros/launch.py and README "Running over ROS 2".
 """
 import sys
 
-from snn_nav.launch import main
+from snn_nav.ros.launch import main
 
 if __name__ == '__main__':
     sys.exit(main())

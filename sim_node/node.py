@@ -36,10 +36,11 @@ from std_srvs.srv import Trigger
 from sim_node.observation import PX_PER_M
 from sim_node.scenario import SCHEDULES, load_scenario
 from sim_node.world import STEP_LIMIT, Outcome, World
-from snn_nav.nodes import messages as m
-from snn_nav.nodes.runtime import BaseNode, Param, main as run_node
-from snn_nav.scheduling import Role
+from snn_nav.ros.nodes.qos import LATCHED_QOS, STREAM_QOS
+from snn_nav.ros.nodes.runtime import BaseNode, Param, main as run_node
+from snn_nav.ros.scheduling import Role
 from snn_nav.seeds import stream
+from snn_nav.wire import messages as m
 
 MODES = ('lockstep', 'realtime')
 
@@ -84,14 +85,14 @@ class SimNode(BaseNode):
         self.latest_command = None    # realtime: (theta_deg, wall time ns)
         self._current = ()            # the messages of the current step, for republishing
 
-        self.pub = {topic: self.create_publisher(kind, topic, m.STREAM_QOS) for topic, kind in (
+        self.pub = {topic: self.create_publisher(kind, topic, STREAM_QOS) for topic, kind in (
             (m.ULTRASONIC, LaserScan), (m.TARGET_DISTANCE, Range),
             (m.TARGET_ANGLE, Vector3Stamped), (m.ODOM, Odometry),
             (m.TRIAL_OUTCOME, DiagnosticArray))}
-        self.clock_pub = self.create_publisher(Clock, m.CLOCK, m.STREAM_QOS)
-        map_pub = self.create_publisher(String, m.SCENARIO_MAP, m.LATCHED_QOS)
+        self.clock_pub = self.create_publisher(Clock, m.CLOCK, STREAM_QOS)
+        map_pub = self.create_publisher(String, m.SCENARIO_MAP, LATCHED_QOS)
         map_pub.publish(m.text_cdr(Path(self.scenario.source).read_text()))
-        self.create_subscription(Twist, m.CMD_VEL, self._on_command, m.STREAM_QOS, raw=True)
+        self.create_subscription(Twist, m.CMD_VEL, self._on_command, STREAM_QOS, raw=True)
         self.create_service(Trigger, m.RESET_SERVICE, self._on_reset)
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._parameters_set)

@@ -27,7 +27,7 @@ def _add_scenario(sub):
     show.add_argument('scenario', help='scenario number (1), name (scenario1) or YAML path')
     show.add_argument('--out', required=True, help='PNG file to write')
     show.add_argument('--run', help='a result.json whose trajectories to draw over the map')
-    show.set_defaults(handler=_handler('snn_nav.plots:cli_scenario_show'))
+    show.set_defaults(handler=_handler('snn_nav.experiments.plots:cli_scenario_show'))
 
 
 def add_session_arguments(parser, out_default):
@@ -45,7 +45,7 @@ def _add_run(sub):
     run = sub.add_parser('run', help='one learning + testing session in one process')
     add_session_arguments(run, 'runs/latest')
     run.add_argument('--no-figures', action='store_true', help='write result.json only')
-    run.set_defaults(handler=_handler('snn_nav.experiment:cli_run'))
+    run.set_defaults(handler=_handler('snn_nav.experiments.session:cli_run'))
 
 
 def _add_reproduce(sub):
@@ -60,7 +60,7 @@ def _add_reproduce(sub):
     rep.add_argument('--figures', action='store_true', help='per-run figures too')
     rep.add_argument('--ablation', choices=('routing', 'k'), help='run an ablation instead')
     rep.add_argument('--scheduler', help='Dask scheduler address (default: local process pool)')
-    rep.set_defaults(handler=_handler('snn_nav.reproduce:cli_reproduce'))
+    rep.set_defaults(handler=_handler('snn_nav.experiments.reproduce:cli_reproduce'))
 
 
 def _add_tune(sub):
@@ -78,7 +78,7 @@ def _add_tune(sub):
                       help='local processes for a trial\'s seeds (without --scheduler)')
     tune.add_argument('--scheduler', help='Dask scheduler address (default: local)')
     tune.add_argument('--out', default='runs/tune')
-    tune.set_defaults(handler=_handler('snn_nav.tune:cli_tune'))
+    tune.set_defaults(handler=_handler('snn_nav.experiments.tune:cli_tune'))
 
 
 def _add_bench(sub):
@@ -88,7 +88,7 @@ def _add_bench(sub):
                        help='ROS-in-the-loop time over in-process time for one S4 session')
     bench.add_argument('--no-brian2', action='store_true', help='skip the Brian2 comparison')
     bench.add_argument('--json', help='write the figures to this JSON file')
-    bench.set_defaults(handler=_handler('snn_nav.bench:cli_bench'))
+    bench.set_defaults(handler=_handler('snn_nav.bench.engine:cli_bench'))
 
 
 def _add_analyze(sub):
@@ -99,7 +99,7 @@ def _add_analyze(sub):
     analyze.add_argument('--movement-threshold-deg', type=float,
                          help='|theta| above which a step is a steering movement (default: '
                               'the one the bag\'s /trial/state records, else the presets\' 1.0)')
-    analyze.set_defaults(handler=_handler('snn_nav.analysis:cli_analyze'))
+    analyze.set_defaults(handler=_handler('snn_nav.bags.analysis:cli_analyze'))
 
 
 def _add_replay(sub):
@@ -110,7 +110,7 @@ def _add_replay(sub):
     replay.add_argument('--topics', nargs='+', help='replay only these topics (default: all)')
     replay.add_argument('--wait-s', type=float, default=2.0,
                         help='wait up to this long for every topic to have a subscriber')
-    replay.set_defaults(handler=_handler('snn_nav.nodes.player:cli_replay'))
+    replay.set_defaults(handler=_handler('snn_nav.ros.nodes.player:cli_replay'))
 
 
 def build_parser():

@@ -9,7 +9,8 @@ import time
 import pytest
 from hypothesis import settings
 
-from snn_nav import isolation, launch
+from snn_nav import isolation
+from snn_nav.ros import launch
 
 # Tests check behaviour, never wall time: no per-example deadline (the first example
 # to reach a numba kernel compiles it, or loads it from the cache).

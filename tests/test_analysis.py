@@ -6,10 +6,10 @@ from importlib import resources
 from pathlib import Path
 
 from recorded_run import EXPECTED_TRIALS, write_run_bag
-from snn_nav import wire as m
-from snn_nav.analysis import analyze
-from snn_nav.bag_writer import BagWriter
+from snn_nav.bags.analysis import analyze
+from snn_nav.bags.writer import BagWriter
 from snn_nav.cli import main as snn_nav
+from snn_nav.wire import messages as m
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLE = ROOT / 'bags' / 'sample.mcap'

@@ -1,7 +1,7 @@
 """BackgroundFileWriter: whole files, atomically, off the caller's thread."""
 import pytest
 
-from snn_nav.background_file import BackgroundFileWriter
+from snn_nav.ros.background_file import BackgroundFileWriter
 
 
 def test_each_write_replaces_the_file_whole_and_leaves_no_partial(tmp_path):

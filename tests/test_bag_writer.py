@@ -14,10 +14,10 @@ from rclpy.serialization import serialize_message
 from rosbags.highlevel import AnyReader
 from std_msgs.msg import Float32MultiArray, MultiArrayDimension, String
 
-from snn_nav.bag_reader import BagReadError, read_bag
-from snn_nav.bag_writer import BagWriteError, BagWriter, offered_qos
-from snn_nav.mcap_schema import SEPARATOR, SchemaError, field_types, ros2msg_definition
-from snn_nav.message_time import MessageClock, leading_stamp_ns
+from snn_nav.bags.reader import BagReadError, read_bag
+from snn_nav.bags.schema import SEPARATOR, SchemaError, field_types, ros2msg_definition
+from snn_nav.bags.writer import BagWriteError, BagWriter, offered_qos
+from snn_nav.wire.message_time import MessageClock, leading_stamp_ns
 
 ROOT = Path(__file__).resolve().parents[1]
 LATCHED = offered_qos(depth=1, durability='transient_local')
@@ -160,8 +160,8 @@ DISK_FULL_SCRIPT = '''
 import json, os, sys
 from rclpy.serialization import serialize_message
 from std_msgs.msg import UInt8MultiArray
-from snn_nav.bag_reader import read_bag
-from snn_nav.bag_writer import BagWriter, DiskFullError
+from snn_nav.bags.reader import read_bag
+from snn_nav.bags.writer import BagWriter, DiskFullError
 path = sys.argv[1]
 bag = BagWriter(path, chunk_size_bytes=8000)
 bag.add_topic('/noise', 'std_msgs/msg/UInt8MultiArray')

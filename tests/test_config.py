@@ -1,7 +1,7 @@
 """The typed config: presets S1-S4 (Table II), overrides, YAML round trip, clear errors."""
 import pytest
 
-from snn_nav.config import ConfigError, SNNConfig, from_yaml, load_overrides, method_config, \
+from snn_nav.snn.config import ConfigError, SNNConfig, from_yaml, load_overrides, method_config, \
     to_yaml
 
 

@@ -1,6 +1,6 @@
 """The core imports no rclpy: analysis, experiments and the world run where ROS is absent.
 
-Core is every module of sim_node and snn_nav outside snn_nav/nodes/ and */node.py.
+Core is every module of sim_node and snn_nav outside snn_nav/ros/nodes/ and */node.py.
 Each is imported in turn in a fresh interpreter (this test process has rclpy loaded
 already), checking sys.modules after each import, so the report names the module that
 pulled rclpy in.
@@ -33,9 +33,9 @@ def core_modules():
 
 def test_core_modules_are_found():
     modules = core_modules()
-    assert {'snn_nav.analysis', 'snn_nav.wire', 'snn_nav.trial_rebuild',
+    assert {'snn_nav.bags.analysis', 'snn_nav.wire.messages', 'snn_nav.bags.trial_rebuild',
             'sim_node.world'} <= set(modules)
-    assert not any(name.startswith('snn_nav.nodes') or name.endswith('.node')
+    assert not any(name.startswith('snn_nav.ros.nodes') or name.endswith('.node')
                    for name in modules)
 
 
@@ -48,6 +48,7 @@ def test_no_core_module_imports_rclpy():
 
 
 def test_the_check_sees_rclpy_when_a_node_module_loads_it():
-    done = subprocess.run([sys.executable, '-c', CHECK, 'snn_nav.wire', 'snn_nav.nodes.messages'],
+    done = subprocess.run([sys.executable, '-c', CHECK, 'snn_nav.wire.messages',
+                           'snn_nav.ros.nodes.qos'],
                           cwd=ROOT, capture_output=True, text=True, timeout=60)
-    assert json.loads(done.stdout.splitlines()[-1]) == 'snn_nav.nodes.messages'
+    assert json.loads(done.stdout.splitlines()[-1]) == 'snn_nav.ros.nodes.qos'

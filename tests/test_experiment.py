@@ -6,7 +6,7 @@ import pytest
 
 from sim_node.scenario import load_scenario
 from snn_nav.cli import main
-from snn_nav.experiment import run_session
+from snn_nav.experiments.session import run_session
 
 RESULT_KEYS = {'method', 'scenario', 'seed', 'sr_learning', 'sr_testing', 'nmv_learning',
                'nmv_testing', 'trials'}

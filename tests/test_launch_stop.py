@@ -9,7 +9,7 @@ import time
 
 import pytest
 
-from snn_nav import launch
+from snn_nav.ros import launch
 
 STAND_IN = '''
 import signal, sys, time

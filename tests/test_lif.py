@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 from spike_trains import train
 
-from snn_nav.config import NeuronConfig
-from snn_nav.lif import LIFConstants, simulate_window
+from snn_nav.snn.config import NeuronConfig
+from snn_nav.snn.lif import LIFConstants, simulate_window
 
 NEURON = NeuronConfig()
 DT_MS = 1.0

@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-from snn_nav.config import method_config
-from snn_nav.network import NO_GROUP, build_layout, initial_magnitudes, signed_weights
-from snn_nav.rewards import GROUP_NAMES, route
+from snn_nav.snn.config import method_config
+from snn_nav.snn.network import NO_GROUP, build_layout, initial_magnitudes, signed_weights
+from snn_nav.snn.rewards import GROUP_NAMES, route
 
 
 @pytest.mark.parametrize('method, n_e, n_i', [('S1', 210, 0), ('S4', 104, 104)])

@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 from spike_trains import train
 
-from snn_nav.config import PlasticityConfig
-from snn_nav.plasticity import EXP_SERIES_RADIUS, RewardedProjection, TraceConstants, _exp_small, \
-    _sum_rows, eligibility_window, remaining_integral
+from snn_nav.snn.config import PlasticityConfig
+from snn_nav.snn.plasticity import EXP_SERIES_RADIUS, RewardedProjection, TraceConstants, \
+    _exp_small, _sum_rows, eligibility_window, remaining_integral
 
 DT_MS = 1.0
 CFG = PlasticityConfig()

@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from snn_nav import poisson
-from snn_nav.poisson import poisson_spikes
+from snn_nav.snn import poisson
+from snn_nav.snn.poisson import poisson_spikes
 
 N_STEPS = 200
 

@@ -4,8 +4,8 @@ import pytest
 
 from sim_node.observation import Observation
 from sim_node.world import Outcome
-from snn_nav.encoding import state_index
-from snn_nav.qlearning import ACTIONS_DEG, QLearningAgent, QLearningConfig, q_reward
+from snn_nav.experiments.qlearning import ACTIONS_DEG, QLearningAgent, QLearningConfig, q_reward
+from snn_nav.snn.encoding import state_index
 
 FAR = Observation(ranges_m=[3.0] * 5, target_distance_m=7.9, target_bearing_rad=0.0)
 # Target 100 px away: r = (200 - 100) / 200 = 0.5; obstacles out of range.

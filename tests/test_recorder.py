@@ -12,7 +12,7 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
 
-from snn_nav.bag_reader import BagReadError, read_bag
+from snn_nav.bags.reader import BagReadError, read_bag
 
 ROOT = Path(__file__).resolve().parents[1]
 PUBLISHER = ROOT / 'tests' / 'bag_publisher.py'
@@ -29,7 +29,7 @@ def processes(ros_domain, spawn):
 
 
 def recorder_argv(output, *extra):
-    return [sys.executable, '-m', 'snn_nav.nodes.recorder', '--output', str(output), *extra,
+    return [sys.executable, '-m', 'snn_nav.ros.nodes.recorder', '--output', str(output), *extra,
             '--ros-args', '-p', 'flush_period_s:=0.1']
 
 

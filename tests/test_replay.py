@@ -10,11 +10,11 @@ from rclpy.serialization import deserialize_message
 
 from recorded_run import write_run_bag
 from ros_probe import Probe
-from snn_nav.bag_reader import read_bag
+from snn_nav.bags.reader import read_bag
+from snn_nav.bags.schema import message_class
+from snn_nav.bags.timeline import CLOCK_TYPE, playback
 from snn_nav.cli import main as snn_nav
-from snn_nav.mcap_schema import message_class
-from snn_nav.nodes.player import recorded_qos
-from snn_nav.replay import CLOCK_TYPE, playback
+from snn_nav.ros.nodes.player import recorded_qos
 from test_recorder import recorder_argv, wait_for_messages
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -4,8 +4,8 @@ import math
 
 import pytest
 
-from snn_nav import reproduce, stats
 from snn_nav.cli import main
+from snn_nav.experiments import reproduce, stats
 
 
 def test_t_quantile_matches_closed_forms():

@@ -4,8 +4,8 @@ import pytest
 
 from sim_node.observation import Observation
 from sim_node.world import Outcome
-from snn_nav.config import RewardConfig, method_config
-from snn_nav.rewards import GROUP_NAMES, group_rewards, motor_rewards, obstacle_side, route
+from snn_nav.snn.config import RewardConfig, method_config
+from snn_nav.snn.rewards import GROUP_NAMES, group_rewards, motor_rewards, obstacle_side, route
 
 A_RULE = RewardConfig(k=0.3)
 M_RULE = RewardConfig(k=1.3)

@@ -20,11 +20,11 @@ from sensor_msgs.msg import LaserScan, Range
 from std_msgs.msg import Float32MultiArray, Float64MultiArray, String
 
 from sim_node.observation import Observation
-from snn_nav.cdr import CdrReader
-from snn_nav.lockstep import RewardPipeline, StepAssembler
-from snn_nav.nodes import messages as m
-from snn_nav.rewards import GROUP_NAMES
-from snn_nav.scan_sectors import reduce_scan
+from snn_nav.snn.rewards import GROUP_NAMES
+from snn_nav.wire import messages as m
+from snn_nav.wire.cdr import CdrReader
+from snn_nav.wire.lockstep import RewardPipeline, StepAssembler
+from snn_nav.wire.scan_sectors import reduce_scan
 
 ranges_m = st.lists(st.floats(0.0, 3.0, width=32), min_size=5, max_size=5)
 
@@ -263,7 +263,7 @@ def test_big_endian_cdr_reads_and_other_encapsulations_are_refused():
 
 
 def test_launcher_starts_the_first_trial_as_the_protocol_needs():
-    from snn_nav.launch import build_parser, first_trial_settings, ros_value, stack_commands
+    from snn_nav.ros.launch import build_parser, first_trial_settings, ros_value, stack_commands
     assert first_trial_settings('S4', '2', None, None) == ('alternate', True)
     assert first_trial_settings('S4', '2', 0, 3) == ('random', False)
     assert ros_value('1') == "'1'" and ros_value(True) == 'true' and ros_value(0.5) == '0.5'
@@ -348,17 +348,17 @@ def test_unknown_or_unstamped_parts_are_errors():
 # --- parameter files --------------------------------------------------------------------
 def node_classes():
     from sim_node.node import SimNode
-    from snn_nav.nodes.conductor import ConductorNode
-    from snn_nav.nodes.controller import SNNControllerNode
-    from snn_nav.nodes.qlearning import QLearningNode
-    from snn_nav.nodes.reward import RewardNode
+    from snn_nav.ros.nodes.conductor import ConductorNode
+    from snn_nav.ros.nodes.controller import SNNControllerNode
+    from snn_nav.ros.nodes.qlearning import QLearningNode
+    from snn_nav.ros.nodes.reward import RewardNode
     return {'sim': SimNode, 'snn_controller': SNNControllerNode, 'qlearning': QLearningNode,
             'reward': RewardNode, 'conductor': ConductorNode}
 
 
 @pytest.mark.parametrize('name', sorted(node_classes()))
 def test_parameter_files_hold_every_declared_default(name):
-    from snn_nav.launch import PARAMS_FILES, config_dir
+    from snn_nav.ros.launch import PARAMS_FILES, config_dir
     cls = node_classes()[name]
     data = yaml.safe_load((config_dir() / PARAMS_FILES[name]).read_text())
     assert data[name]['ros__parameters'] == {p.name: p.default for p in cls.PARAMETERS}

@@ -14,11 +14,12 @@ from sensor_msgs.msg import LaserScan, Range
 from std_msgs.msg import Float64MultiArray, String
 
 from sim_node.observation import Observation
-from snn_nav import launch
-from snn_nav.encoding import state_index
-from snn_nav.qlearning import ACTION_NAMES, QLearningAgent, QLearningConfig
-from snn_nav.nodes import messages as m
-from snn_nav.rewards import GROUP_NAMES
+from snn_nav.experiments.qlearning import ACTION_NAMES, QLearningAgent, QLearningConfig
+from snn_nav.ros import launch
+from snn_nav.ros.nodes.qos import LATCHED_QOS, REWARD_READER_QOS, REWARD_WRITER_QOS, STREAM_QOS
+from snn_nav.snn.encoding import state_index
+from snn_nav.snn.rewards import GROUP_NAMES
+from snn_nav.wire import messages as m
 
 from ros_probe import Probe
 
@@ -59,16 +60,16 @@ def test_late_joining_controller_runs_and_the_graph_is_as_documented(ros_domain,
     pipes = dict(stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     with Probe(ros_domain) as probe:
         probe.collect(LaserScan, m.ULTRASONIC, qos_profile_sensor_data)   # best effort
-        probe.collect(DiagnosticArray, m.TRIAL_OUTCOME, m.STREAM_QOS)
-        probe.collect(String, m.SCENARIO_MAP, m.LATCHED_QOS)
-        probe.collect(Float64MultiArray, m.REWARD, m.REWARD_READER_QOS)
+        probe.collect(DiagnosticArray, m.TRIAL_OUTCOME, STREAM_QOS)
+        probe.collect(String, m.SCENARIO_MAP, LATCHED_QOS)
+        probe.collect(Float64MultiArray, m.REWARD, REWARD_READER_QOS)
         sim = spawn(node(python, 'sim_node.node', 'step_limit:=5'), **pipes)
         probe.spin_until(lambda: probe.received[m.ULTRASONIC], 60, 'the first scan')
         # The sim has published trial 1's first step; join well after it.
         probe.spin_for(1.0)
         assert {e.step for e in steps_of(probe)} == {0}, 'the sim moved without a controller'
-        reward = spawn(node(python, 'snn_nav.nodes.reward'), **pipes)
-        controller = spawn(node(python, 'snn_nav.nodes.controller'), **pipes)
+        reward = spawn(node(python, 'snn_nav.ros.nodes.reward'), **pipes)
+        controller = spawn(node(python, 'snn_nav.ros.nodes.controller'), **pipes)
         probe.spin_until(lambda: any(e.trial >= 2 for e in steps_of(probe)), 60,
                          'a second trial (auto_reset after a 5-step limit)')
         def documented():       # the graph is learnt by discovery: it may still lag
@@ -93,8 +94,8 @@ def test_late_joining_controller_runs_and_the_graph_is_as_documented(ros_domain,
 def test_realtime_watchdog_holds_the_robot_until_commands_come(ros_domain, spawn, python):
     pipes = dict(stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     with Probe(ros_domain) as probe:
-        probe.collect(DiagnosticArray, m.TRIAL_OUTCOME, m.STREAM_QOS)
-        cmd = probe.node.create_publisher(Twist, m.CMD_VEL, m.STREAM_QOS)
+        probe.collect(DiagnosticArray, m.TRIAL_OUTCOME, STREAM_QOS)
+        cmd = probe.node.create_publisher(Twist, m.CMD_VEL, STREAM_QOS)
         sim = spawn(node(python, 'sim_node.node', 'mode:=realtime', 'control_period_s:=0.1',
                          'watchdog_timeout_s:=0.3'), **pipes)
         probe.spin_until(lambda: probe.received[m.TRIAL_OUTCOME], 60, 'the first step')
@@ -116,8 +117,8 @@ def test_realtime_watchdog_holds_the_robot_until_commands_come(ros_domain, spawn
 def test_a_malformed_command_is_ignored_naming_it_and_the_next_one_steps(ros_domain, spawn,
                                                                         python):
     with Probe(ros_domain) as probe:
-        probe.collect(DiagnosticArray, m.TRIAL_OUTCOME, m.STREAM_QOS)
-        cmd = probe.node.create_publisher(Twist, m.CMD_VEL, m.STREAM_QOS)
+        probe.collect(DiagnosticArray, m.TRIAL_OUTCOME, STREAM_QOS)
+        cmd = probe.node.create_publisher(Twist, m.CMD_VEL, STREAM_QOS)
         sim = spawn(node(python, 'sim_node.node'), stdout=subprocess.DEVNULL,
                     stderr=subprocess.PIPE, text=True)
         probe.spin_until(lambda: probe.received[m.TRIAL_OUTCOME]
@@ -162,7 +163,7 @@ def publish_lidar_step(probe, copies=2, first_copy=None):
     first_copy {topic: bytes} replaces those parts in the first copy."""
     kinds = {m.ULTRASONIC: LaserScan, m.TARGET_DISTANCE: Range,
              m.TARGET_ANGLE: Vector3Stamped, m.TRIAL_OUTCOME: DiagnosticArray}
-    publishers = {topic: probe.node.create_publisher(kind, topic, m.STREAM_QOS)
+    publishers = {topic: probe.node.create_publisher(kind, topic, STREAM_QOS)
                   for topic, kind in kinds.items()}
     probe.spin_until(lambda: all(p.get_subscription_count() for p in publishers.values()), 60,
                      'the controller subscribing')
@@ -188,11 +189,11 @@ def test_snn_controller_takes_a_lidar_scan_and_answers_each_stamp_once(ros_domai
                                                                        python):
     pipes = dict(stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     with Probe(ros_domain) as probe:
-        probe.collect(Twist, m.CMD_VEL, m.STREAM_QOS)
+        probe.collect(Twist, m.CMD_VEL, STREAM_QOS)
         rewards = probe.node.create_publisher(Float64MultiArray, m.REWARD,
-                                              m.REWARD_WRITER_QOS)
+                                              REWARD_WRITER_QOS)
         rewards.publish(m.reward_cdr([0.0] * 12))          # latched: waits for it
-        controller = spawn(node(python, 'snn_nav.nodes.controller'), **pipes)
+        controller = spawn(node(python, 'snn_nav.ros.nodes.controller'), **pipes)
         commands = send_lidar_step(probe)
         assert len(commands) == 1                              # one answer per stamp
         assert commands[0].linear.x == pytest.approx(0.15)
@@ -204,11 +205,11 @@ def test_unreadable_messages_are_skipped_with_a_warning_and_the_node_stays_up(
     """A NaN target distance (REP 117: no measurement) and a truncated message are
     skipped, named in a warning; the good copies that follow complete the step."""
     with Probe(ros_domain) as probe:
-        probe.collect(Twist, m.CMD_VEL, m.STREAM_QOS)
+        probe.collect(Twist, m.CMD_VEL, STREAM_QOS)
         rewards = probe.node.create_publisher(Float64MultiArray, m.REWARD,
-                                              m.REWARD_WRITER_QOS)
+                                              REWARD_WRITER_QOS)
         rewards.publish(m.reward_cdr([0.0] * 12))
-        controller = spawn(node(python, 'snn_nav.nodes.controller'),
+        controller = spawn(node(python, 'snn_nav.ros.nodes.controller'),
                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         _, _, angle = m.observation_cdr(Observation([3.0] * 5, *LIDAR_TARGET), LIDAR_STAMP_NS)
         publish_lidar_step(probe, first_copy={
@@ -230,12 +231,12 @@ def test_an_answer_is_held_until_cmd_vel_has_a_subscriber(ros_domain, spawn, pyt
     pipes = dict(stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     with Probe(ros_domain) as probe:
         rewards = probe.node.create_publisher(Float64MultiArray, m.REWARD,
-                                              m.REWARD_WRITER_QOS)
+                                              REWARD_WRITER_QOS)
         rewards.publish(m.reward_cdr([0.0] * 12))
-        controller = spawn(node(python, 'snn_nav.nodes.controller'), **pipes)
+        controller = spawn(node(python, 'snn_nav.ros.nodes.controller'), **pipes)
         publish_lidar_step(probe)                   # answered while nobody listens
         probe.spin_for(1.0)
-        probe.collect(Twist, m.CMD_VEL, m.STREAM_QOS)
+        probe.collect(Twist, m.CMD_VEL, STREAM_QOS)
         probe.spin_until(lambda: probe.received[m.CMD_VEL], 30, 'the held command')
         probe.spin_for(1.0)
         assert len(probe.received[m.CMD_VEL]) == 1
@@ -254,8 +255,8 @@ def test_qlearning_node_acts_on_the_reduced_scan_from_its_checkpoint(ros_domain,
     agent.save(tmp_path / 'q.npz')
     pipes = dict(stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     with Probe(ros_domain) as probe:
-        probe.collect(Twist, m.CMD_VEL, m.STREAM_QOS)
-        controller = spawn(node(python, 'snn_nav.nodes.qlearning', 'learning:=false',
+        probe.collect(Twist, m.CMD_VEL, STREAM_QOS)
+        controller = spawn(node(python, 'snn_nav.ros.nodes.qlearning', 'learning:=false',
                                 f'checkpoint:={tmp_path / "q.npz"}'), **pipes)
         commands = send_lidar_step(probe)
         assert len(commands) == 1

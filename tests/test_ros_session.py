@@ -13,9 +13,10 @@ from rclpy.serialization import serialize_message
 from std_msgs.msg import String, UInt32
 
 from ros_probe import Probe
-from snn_nav.experiment import Session
-from snn_nav.launch import build_parser, stack_commands
-from snn_nav.nodes import messages as m
+from snn_nav.experiments.session import Session
+from snn_nav.ros.launch import build_parser, stack_commands
+from snn_nav.ros.nodes.qos import LATCHED_QOS, STREAM_QOS
+from snn_nav.wire import messages as m
 
 STEP_LIMIT = 25
 SHORT_STEP_LIMIT = 10       # S1-S3: the same plumbing as S4, other networks and rules
@@ -23,7 +24,7 @@ SLOW_STEP_LIMIT = 6         # 0.6 s per reward: a few steps make the point
 
 
 def launcher(method, out, *extra, learn=2, test=1, step_limit=STEP_LIMIT):
-    return [sys.executable, '-m', 'snn_nav.launch', '--method', method, '--scenario', '1',
+    return [sys.executable, '-m', 'snn_nav.ros.launch', '--method', method, '--scenario', '1',
             '--seed', '3', '--learn', str(learn), '--test', str(test), '--out', str(out),
             '--step-limit', str(step_limit), *extra]
 
@@ -114,7 +115,7 @@ def scheduling_of(pid):
 
 def test_under_normal_scheduling_only_the_loop_preempts_the_sim(ros_domain, spawn, tmp_path):
     """The side nodes run SCHED_BATCH, and so do the sim's Fast DDS threads; the sim's
-    executor thread and the controller's stay normal (snn_nav.scheduling); with
+    executor thread and the controller's stay normal (snn_nav.ros.scheduling); with
     --controller-cpu the controller has that CPU to itself, and its Fast DDS threads run
     SCHED_BATCH. Read once trial 1 is over, every node being up; the slow reward node
     keeps trial 2 going meanwhile."""
@@ -189,9 +190,9 @@ def test_the_clock_starts_only_once_the_controller_has_answered(ros_domain, spaw
     pipes = dict(stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     trials_ended = '/snn_controller/trials_ended'
     with Probe(ros_domain) as probe:
-        probe.collect(DiagnosticArray, m.TRIAL_OUTCOME, m.STREAM_QOS)
-        probe.collect(String, m.TRIAL_STATE, m.LATCHED_QOS)
-        probe.collect(UInt32, trials_ended, m.LATCHED_QOS)
+        probe.collect(DiagnosticArray, m.TRIAL_OUTCOME, STREAM_QOS)
+        probe.collect(String, m.TRIAL_STATE, LATCHED_QOS)
+        probe.collect(UInt32, trials_ended, LATCHED_QOS)
         for name in ('sim', 'snn_controller'):
             spawn(commands[name], **pipes)
         conductor = spawn(commands['conductor'], **pipes)

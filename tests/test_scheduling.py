@@ -6,13 +6,13 @@ import sys
 
 import pytest
 
-from snn_nav.scheduling import Role
+from snn_nav.ros.scheduling import Role
 
 # Starts a thread inside the block (as Fast DDS does in rclpy.init and the node's
 # construction) and reports the policies of that thread and of the caller afterwards.
 PROBE = '''
 import json, os, sys, threading
-from snn_nav.scheduling import Role, scheduled_as
+from snn_nav.ros.scheduling import Role, scheduled_as
 started = {}
 def report():
     started['policy'] = os.sched_getscheduler(0)

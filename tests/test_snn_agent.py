@@ -5,11 +5,11 @@ import numpy as np
 import pytest
 
 from sim_node.observation import Observation
-from snn_nav.config import method_config
-from snn_nav.lif import _add_rows, lif_step
-from snn_nav.poisson import poisson_spikes
-from snn_nav.rewards import GROUP_NAMES, route
-from snn_nav.snn_agent import SPIKE_GROUP_NAMES, SNNAgent
+from snn_nav.snn.agent import SPIKE_GROUP_NAMES, SNNAgent
+from snn_nav.snn.config import method_config
+from snn_nav.snn.lif import _add_rows, lif_step
+from snn_nav.snn.poisson import poisson_spikes
+from snn_nav.snn.rewards import GROUP_NAMES, route
 
 OBS = Observation(ranges_m=[0.8, 1.5, 2.5, 0.6, 2.2], target_distance_m=1.5,
                   target_bearing_rad=-1.0)

@@ -7,8 +7,8 @@ import time
 
 import pytest
 
-from snn_nav import reproduce, sweep
 from snn_nav.cli import main
+from snn_nav.experiments import reproduce, sweep
 
 distributed = pytest.importorskip('distributed')
 

@@ -1,7 +1,8 @@
 """Trials rebuilt from /odom + /trial/outcome, and what counts as a steering movement."""
-from snn_nav import config, wire
-from snn_nav.experiment import movement_threshold_deg
-from snn_nav.trial_rebuild import TrialRebuilder
+from snn_nav.bags.trial_rebuild import TrialRebuilder
+from snn_nav.experiments.session import movement_threshold_deg
+from snn_nav.snn import config
+from snn_nav.wire import messages as m
 
 PERIOD_S = 0.5
 
@@ -9,9 +10,9 @@ PERIOD_S = 0.5
 def step(trial, k, theta_deg, outcome='running'):
     """(odom, TrialEvent) of step k: 15 px along +x per step, reached by steering theta;
     the odometry as it comes off the wire."""
-    odom = wire.odom_cdr((100.0 + 15.0 * k, 300.0, 0.0), theta_deg, 0.15, PERIOD_S,
-                         k * wire.period_ns(PERIOD_S))
-    return wire.odometry_from_cdr(odom), wire.TrialEvent(trial, k, outcome)
+    odom = m.odom_cdr((100.0 + 15.0 * k, 300.0, 0.0), theta_deg, 0.15, PERIOD_S,
+                      k * m.period_ns(PERIOD_S))
+    return m.odometry_from_cdr(odom), m.TrialEvent(trial, k, outcome)
 
 
 def test_a_trial_is_its_steps_from_step_0_to_its_outcome():

@@ -1,8 +1,9 @@
 """`snn-nav tune`: a study on SQLite that a second call resumes; the objective's tie-break."""
 import pytest
 
-from snn_nav import config, tune
 from snn_nav.cli import main
+from snn_nav.experiments import tune
+from snn_nav.snn import config
 
 optuna = pytest.importorskip('optuna')
 

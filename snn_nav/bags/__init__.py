@@ -1,0 +1,1 @@
+"""The bags floor: MCAP writing and reading, schemas, replay timelines, analysis (no rclpy)."""

@@ -1,0 +1,261 @@
+"""`snn-nav analyze BAG`: a recorded run's trials, SR, N_mv and figures, from the bag alone.
+
+The bag holds everything needed: the scenario (latched /scenario/map), every step's
+pose (/odom) and trial event (/trial/outcome: trial, step, outcome), the conductor's
+latched /trial/state (phase, trial index and the steering-movement threshold), the
+rewards and the motor rates. Trials are rebuilt by the conductor's own code
+(`trial_rebuild`) from the steps matched by stamp (the copies the sim republishes for
+late joiners dropped). So `summary.json` equals the run's own result.json in
+`sr_learning`, `sr_testing`, `nmv_learning`, `nmv_testing` and `trials`.
+
+Reading and decoding need no ROS graph, start no node and import no rclpy: a bag
+stores each message serialized, exactly as a raw subscription delivers it, so the
+nodes' own readers (`messages.*_from_cdr`) read the records' bytes.
+"""
+import json
+import sys
+import tempfile
+from importlib import resources
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+from std_msgs.msg import Float32MultiArray, Float64MultiArray
+
+from sim_node.scenario import ScenarioError, load_scenario, shipped_scenarios
+from snn_nav.bags.reader import BagReadError, read_bag
+from snn_nav.bags.trial_rebuild import TrialRebuilder
+from snn_nav.experiments.plots import plt, trajectory_figure
+from snn_nav.experiments.session import percent_text, phase_metrics
+from snn_nav.snn.config import SteeringConfig
+from snn_nav.snn.rewards import GROUP_NAMES, MOTORS
+from snn_nav.wire import messages as m
+
+NS_PER_S = 1e9
+
+
+class AnalysisError(ValueError):
+    """The bag lacks what an analysis needs; the message says what and why."""
+
+
+def scenario_from_map(text):
+    """The Scenario whose YAML the sim latched; a shipped one keeps its number."""
+    for name in shipped_scenarios():
+        if (resources.files('sim_node') / 'scenarios' / f'{name}.yaml').read_text() == text:
+            return load_scenario(name)
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / 'recorded_scenario.yaml'
+        path.write_text(text)
+        return load_scenario(str(path))
+
+
+def recorded_steps(bag):
+    """[(stamp_ns, messages.OdomReading, TrialEvent)] of every step, once each, in stamp order."""
+    reader = m.StepReader(m.TRIAL_RECORD_PARTS)
+    parts_of_topics = {step_part.topic: step_part for step_part in m.TRIAL_RECORD_PARTS}
+    steps = []
+    for message in bag.messages:
+        step_part = parts_of_topics.get(message.topic)
+        if step_part is None:
+            continue
+        for stamp_ns, parts in reader.add(step_part, message.data):
+            steps.append((stamp_ns, parts['odom'], parts['event']))
+    return steps
+
+
+def control_period_s(steps):
+    """The sim time of one step: consecutive steps are stamped one period apart."""
+    stamps = np.array([stamp for stamp, _, _ in steps], dtype=np.int64)
+    gaps = np.diff(stamps)
+    return float(gaps[gaps > 0].min()) / NS_PER_S if (gaps > 0).any() else None
+
+
+def trial_states(bag):
+    """{trial index: the conductor's state dict for it}, from /trial/state."""
+    return {state['trial']: state for state in
+            (m.trial_state_from_cdr(msg.data) for msg in bag.of(m.TRIAL_STATE))}
+
+
+def movement_threshold(states, override_deg=None):
+    """(threshold_deg, where it came from): the override, else the one the conductor
+    put in /trial/state, else (a bag recorded before it did) the presets' 1 deg."""
+    if override_deg is not None:
+        return override_deg, 'option'
+    recorded = {state['movement_threshold_deg'] for state in states.values()
+                if 'movement_threshold_deg' in state}
+    if len(recorded) > 1:
+        raise AnalysisError(f'{m.TRIAL_STATE} gives several movement thresholds '
+                            f'{sorted(recorded)}: is this one run?')
+    if recorded:
+        return recorded.pop(), m.TRIAL_STATE
+    return SteeringConfig.movement_threshold_deg, 'default'
+
+
+def recorded_trials(steps, states, movement_threshold_deg):
+    """The trial records of result.json, rebuilt from the steps and the trial states.
+
+    A trial whose start the bag missed, or that had not ended when the recording
+    stopped, is left out.
+    """
+    rebuilder = TrialRebuilder(control_period_s(steps), movement_threshold_deg)
+    trials = []
+    for _, odom, event in steps:
+        record = rebuilder.add(odom, event)
+        if record is not None:
+            trials.append({'phase': states.get(event.trial, {}).get('phase', 'unknown'),
+                           **record})
+    return trials
+
+
+def labelled_series(bag, topic, labels, message_type):
+    """(times_s, values[n, len(labels)]) of a labelled-array topic; None if absent."""
+    messages = bag.of(topic)
+    if not messages:
+        return None
+    times_s = np.array([msg.log_time_ns for msg in messages]) / NS_PER_S
+    values = np.array([m.labelled_array_from_cdr(msg.data, labels, topic, message_type)
+                       for msg in messages])
+    return times_s, values
+
+
+def reward_figure(series, trial_ends_s, path):
+    """The 12 group rewards over sim time: one row per synapse group, red + / blue -."""
+    times_s, values = series
+    edges_s = np.append(times_s, times_s[-1] + (np.diff(times_s).min(initial=1.0) or 1.0))
+    limit = float(np.abs(values).max()) or 1.0
+    figure, ax = plt.subplots(figsize=(9, 4))
+    mesh = ax.pcolormesh(edges_s, np.arange(len(GROUP_NAMES) + 1), values.T, cmap='RdBu_r',
+                         vmin=-limit, vmax=limit, shading='flat')
+    ax.set_yticks(np.arange(len(GROUP_NAMES)) + 0.5, GROUP_NAMES, fontsize=7)
+    ax.invert_yaxis()
+    _mark_trial_ends(ax, trial_ends_s)
+    ax.set_xlabel('sim time (s)')
+    ax.set_title('reward per synapse group (/reward); dotted: trial ends', fontsize=10)
+    figure.colorbar(mesh, ax=ax, label='reward')
+    figure.tight_layout()
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
+
+
+def _mark_trial_ends(ax, trial_ends_s):
+    for end_s in trial_ends_s:
+        ax.axvline(end_s, color='black', linestyle=':', linewidth=1.5)
+
+
+def motor_rate_figure(series, trial_ends_s, path):
+    """Left and right motor neuron firing rates over sim time."""
+    times_s, values = series
+    figure, ax = plt.subplots(figsize=(9, 3))
+    for column, motor in enumerate(MOTORS):
+        ax.step(times_s, values[:, column], where='post', linewidth=0.8, label=motor)
+    _mark_trial_ends(ax, trial_ends_s)
+    ax.set_xlabel('sim time (s)')
+    ax.set_ylabel('rate (Hz)')
+    ax.set_title('motor neuron rates (/snn/motor_rates); dotted: trial ends', fontsize=10)
+    ax.legend(fontsize=8)
+    figure.tight_layout()
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
+
+
+class Analysis(NamedTuple):
+    summary: dict           # summary.json
+    scenario: object        # the recorded Scenario
+    rewards: tuple | None   # (times_s, [n, 12]) of /reward
+    motor_rates: tuple | None
+    trial_ends_s: list      # sim time of each trial's last step
+
+
+def analyze(bag_path, movement_threshold_deg=None):
+    """The Analysis of one bag; BagReadError or AnalysisError say what is wrong with it.
+
+    movement_threshold_deg: None counts steering movements with the bag's own threshold
+    (/trial/state), or 1 deg (the presets') in a bag that lacks it; a number overrides.
+    """
+    bag = read_bag(bag_path)
+    try:
+        return _analysis(bag, movement_threshold_deg)
+    except (AnalysisError, ScenarioError):
+        raise
+    except ValueError as error:                # a malformed message, named by its reader
+        raise AnalysisError(f'bag {bag.path}: {error}') from None
+
+
+def _analysis(bag, movement_threshold_deg):
+    maps = bag.of(m.SCENARIO_MAP)
+    if not maps:
+        raise AnalysisError(f'bag {bag.path} has no {m.SCENARIO_MAP} message (the sim '
+                            'latches it: was the recorder subscribed to every topic?)')
+    scenario = scenario_from_map(m.text_from_cdr(maps[-1].data, m.SCENARIO_MAP))
+    steps, states = recorded_steps(bag), trial_states(bag)
+    threshold_deg, threshold_source = movement_threshold(states, movement_threshold_deg)
+    trials = recorded_trials(steps, states, threshold_deg)
+    sr_learning, nmv_learning = phase_metrics(trials, 'learning')
+    sr_testing, nmv_testing = phase_metrics(trials, 'testing')
+    summary = {'bag': str(bag.path), 'complete': bag.complete,
+               'scenario': scenario.number if scenario.number is not None else scenario.name,
+               'movement_threshold_deg': threshold_deg,
+               'movement_threshold_source': threshold_source,
+               'trials_planned': max((state['trials'] for state in states.values()),
+                                     default=None),
+               'sr_learning': sr_learning, 'sr_testing': sr_testing,
+               'nmv_learning': nmv_learning, 'nmv_testing': nmv_testing, 'trials': trials}
+    return Analysis(summary, scenario,
+                    labelled_series(bag, m.REWARD, GROUP_NAMES, Float64MultiArray),
+                    labelled_series(bag, m.MOTOR_RATES, MOTORS, Float32MultiArray),
+                    [stamp / NS_PER_S for stamp, _, event in steps if event.outcome != 'running'])
+
+
+def write_figures(analysis, out, bag_name):
+    """trajectories.png, and rewards.png / motor_rates.png where the bag has them."""
+    summary, scenario = analysis.summary, analysis.scenario
+    written = [out / 'trajectories.png']
+    trajectory_figure(scenario, summary['trials'], written[-1],
+                      f'{scenario.name}: {len(summary["trials"])} trials from {bag_name}')
+    if analysis.rewards is not None:
+        written.append(out / 'rewards.png')
+        reward_figure(analysis.rewards, analysis.trial_ends_s, written[-1])
+    if analysis.motor_rates is not None:
+        written.append(out / 'motor_rates.png')
+        motor_rate_figure(analysis.motor_rates, analysis.trial_ends_s, written[-1])
+    return written
+
+
+def _number(value):
+    return 'n/a' if value is None else f'{value:.2f}'
+
+
+def cli_analyze(args):
+    """`snn-nav analyze BAG [--out DIR]`: summary.json and figures in DIR."""
+    try:
+        analysis = analyze(args.bag, args.movement_threshold_deg)
+    except (BagReadError, AnalysisError, ScenarioError) as error:
+        print(f'snn-nav analyze: {error}', file=sys.stderr)
+        return 2
+    summary, scenario, out = analysis.summary, analysis.scenario, Path(args.out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / 'summary.json').write_text(json.dumps(summary))
+        written = [out / 'summary.json', *write_figures(analysis, out, Path(args.bag).name)]
+    except OSError as error:
+        print(f'snn-nav analyze: --out {out}: {error.strerror}', file=sys.stderr)
+        return 2
+    if not summary['complete']:
+        print(f'note: {args.bag} has no summary (the recording was cut short); '
+              'analysed every message it keeps')
+    if summary['movement_threshold_source'] == 'default':
+        print(f'note: {args.bag} does not record its movement threshold (its /trial/state '
+              f'predates it): N_mv counts |theta| > {summary["movement_threshold_deg"]} deg '
+              '(--movement-threshold-deg to change)')
+    if summary['trials_planned'] not in (None, len(summary['trials'])):
+        print(f'note: the bag holds {len(summary["trials"])} of the run\'s '
+              f'{summary["trials_planned"]} trials')
+    phases = [t['phase'] for t in summary['trials']]
+    print(f'{len(phases)} trials ({phases.count("learning")} learning, '
+          f'{phases.count("testing")} testing) in {scenario.name}')
+    print(f'SR learning {percent_text(summary["sr_learning"])}, testing '
+          f'{percent_text(summary["sr_testing"])}; '
+          f'N_mv learning {_number(summary["nmv_learning"])}, '
+          f'testing {_number(summary["nmv_testing"])}')
+    print('wrote ' + ', '.join(str(path) for path in written))
+    return 0

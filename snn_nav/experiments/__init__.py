@@ -1,0 +1,1 @@
+"""The experiments floor: session protocol, Q-learning, sweeps, tuning, stats, plots (no ROS)."""

@@ -1,0 +1,1 @@
+"""The ROS floor, the top one: nodes, launcher, thread scheduling (the only rclpy imports)."""

@@ -1,0 +1,262 @@
+"""conductor_node: plays one session's protocol over ROS and writes its result.json.
+
+The protocol is session.session_phases (the one `snn-nav run` plays): learning
+trials, then testing trials, each phase with its start schedule and learning flag.
+The stack starts with the sim paused in trial 1 (the sim draws trial 1 at start-up,
+as the in-process world's first reset does) and with the first phase's schedule and
+learning flag set at launch; the conductor checks both, turns the sim's auto_reset
+off and, once the loop is live, resumes it: the controller's latched ~/trials_ended
+first goes out (as 0) when it has answered trial 1's first step, which proves that
+every node of the loop (the reward node too) has that step and the paused sim is
+sent its command; so session_wall_s never includes discovery. From then on, at each
+outcome it records the trial (from /odom and /trial/outcome, matched by stamp, read
+raw and rebuilt by `trial_rebuild` as analysis rebuilds a bag's), switches `learning`
+on the controller and `start_schedule` on the sim where the next trial's phase needs
+it, and calls the sim's reset. The phase, the trial index and the steering-movement
+threshold go out latched on /trial/state. When the last trial has ended and the
+controller has closed it (its ~/trials_ended), it writes result.json
+(session.session_result) and timing.json (session_wall_s: wall time from resuming
+trial 1 to the last outcome, start-up excluded) and exits; a failed check exits
+non-zero.
+"""
+import json
+import sys
+import time
+from pathlib import Path
+
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+from std_msgs.msg import String, UInt32
+from std_srvs.srv import Trigger
+
+from sim_node.scenario import load_scenario
+from snn_nav.bags.trial_rebuild import TrialRebuilder
+from snn_nav.experiments.session import movement_threshold_deg, session_phases, session_result
+from snn_nav.ros.nodes.qos import LATCHED_QOS, STREAM_QOS, subscribe_steps
+from snn_nav.ros.nodes.runtime import BaseNode, Param, main as run_node
+from snn_nav.ros.scheduling import Role
+from snn_nav.snn import config
+from snn_nav.wire import messages as m
+
+READY_POLL_S = 0.1
+
+
+def trial_plan(phases):
+    """[(phase, schedule, learning)] per trial, from session_phases."""
+    return [(phase, schedule, learning)
+            for phase, count, schedule, learning in phases for _ in range(count)]
+
+
+class ConductorNode(BaseNode):
+    """Runs the learning and testing trials of one session and writes result.json."""
+    EXECUTABLE = 'conductor_node'
+    ROLE = Role.SIDE            # follows the steps; the loop waits for it only at trial ends
+    PARAMETERS = (
+        Param('method', 'S4', 'Q | S1 | S2 | S3 | S4 (picks the controller node)'),
+        Param('scenario', '1', 'scenario number, name or YAML path (as given to sim_node)'),
+        Param('config', '', 'YAML of overrides, as given to the controller (empty: none)'),
+        Param('seed', 0, 'session seed (recorded in result.json)'),
+        Param('learn', -1, 'learning trials (-1: the paper\'s count)'),
+        Param('test', -1, 'testing trials (-1: the paper\'s count)'),
+        Param('out', '', 'folder for result.json (empty: log only)'),
+        Param('control_period_s', 1.0, 'sim time of one control step (s), as the sim\'s'),
+        Param('recorder', '', 'name of a recorder node to wait for: trial 1 resumes only '
+              'once it subscribes every per-step topic and its bag holds step 0 (empty: '
+              'none)'),
+    )
+
+    def __init__(self):
+        super().__init__('conductor')
+        p = self.params
+        self.method = p['method']
+        self.scenario = load_scenario(p['scenario'])
+        counts = [None if p[name] < 0 else p[name] for name in ('learn', 'test')]
+        self.plan = trial_plan(session_phases(self.scenario, self.method, *counts))
+        overrides = config.load_overrides(p['config']) if p['config'] else None
+        # What counts as a steering movement is the learner's own; it goes out on
+        # /trial/state so that a bag's analysis counts N_mv as this run does.
+        self.movement_threshold_deg = movement_threshold_deg(
+            config.method_config(self.method, overrides))
+        self.rebuilder = TrialRebuilder(float(p['control_period_s']), self.movement_threshold_deg)
+        self.controller = m.controller_node_name(self.method)
+        self.trials = []
+        self.trials_ended = None       # the controller's count; None until the loop is live
+        self.started = False
+        self.resumed_ns = None
+        self.session_wall_s = 0.0      # from resuming trial 1 to the last outcome
+        self.report = ''               # the last trial's line for the log
+        subscribe_steps(self, m.TRIAL_RECORD_PARTS, self.on_step, lambda part: STREAM_QOS)
+        self.create_subscription(UInt32, f'/{self.controller}/trials_ended',
+                                 self._on_trials_ended, LATCHED_QOS)
+        self.recorded_topics = set()   # what the recorder's bag holds messages of
+        if p['recorder']:
+            self.create_subscription(String, f'/{p["recorder"]}/topics_with_messages',
+                                     self._on_recorded, LATCHED_QOS, raw=True)
+        self.state_pub = self.create_publisher(String, m.TRIAL_STATE, LATCHED_QOS)
+        self.sim_params = AsyncParameterClient(self, m.SIM_NODE)
+        self.controller_params = AsyncParameterClient(self, self.controller)
+        self.reset_client = self.create_client(Trigger, m.RESET_SERVICE)
+        self.ready_timer = self.create_timer(READY_POLL_S, self._start_when_ready)
+        self.get_logger().info(f'{self.method} on {self.scenario.name}, seed {p["seed"]}: '
+                               f'{len(self.plan)} trials')
+
+    # --- start-up ---------------------------------------------------------------------
+    def _start_when_ready(self):
+        """Once trial 1's first step is here and answered by the controller, and the
+        sim's services are up: check, resume."""
+        if self.started or self.rebuilder.trial is None or self.trials_ended is None:
+            return
+        if not (self.sim_params.services_are_ready() and self.reset_client.service_is_ready()
+                and self.controller_params.services_are_ready() and self.recorder_ready()):
+            return
+        self.started = True
+        self.ready_timer.cancel()
+        if not self.plan:
+            self.finish()
+            return
+        self.sim_params.get_parameters(['start_schedule'], self._check_schedule)
+
+    def _on_recorded(self, data):
+        topic = f'/{self.params["recorder"]}/topics_with_messages'
+        self.recorded_topics = set(m.text_from_cdr(data, topic).split('\n'))
+
+    def recorder_ready(self):
+        """The recorder subscribes every per-step topic, and its bag already holds trial
+        1's first step: the messages the paused sim republishes, and the latched reward.
+
+        (Subscribed in the graph is not yet matched by the sim's writers: a bag could
+        miss step 0, and so trial 1.)"""
+        recorder = self.params['recorder']
+        if not recorder:
+            return True
+        # Step 0's stamped messages (what the paused sim republishes), and the reward.
+        step_0 = {part.topic for part in m.STEP_PARTS + m.TRIAL_RECORD_PARTS}
+        if self.method != 'Q':
+            step_0.add(m.REWARD)
+        subscribed = all(any(info.node_name == recorder
+                             for info in self.get_subscriptions_info_by_topic(topic))
+                         for topic in step_0 | {m.CLOCK, m.CMD_VEL})
+        return subscribed and step_0 <= self.recorded_topics
+
+    def _check_schedule(self, future):
+        schedule = future.result().values[0].string_value
+        if not self._expect('sim start_schedule', schedule, self.plan[0][1]):
+            return
+        self.controller_params.get_parameters(['learning'], self._check_learning)
+
+    def _check_learning(self, future):
+        learning = future.result().values[0].bool_value
+        if not self._expect(f'{self.controller} learning', learning, self.plan[0][2]):
+            return
+        self.publish_state(1)
+        self.resumed_ns = time.perf_counter_ns()
+        self.sim_params.set_parameters([Parameter('auto_reset', value=False),
+                                        Parameter('paused', value=False)], self._checked_set)
+
+    def _expect(self, what, got, wanted):
+        if got == wanted:
+            return True
+        self.fail(f'{what} is {got!r} at start-up; trial 1 needs {wanted!r} '
+                  f'(launch the stack with it)')
+        return False
+
+    def _checked_set(self, future):
+        for result in future.result().results:
+            if not result.successful:
+                self.fail(f'a parameter change was refused: {result.reason}')
+
+    def fail(self, message):
+        self.get_logger().error(message)
+        self.exit_code = 1
+        self.finished = True
+
+    # --- trials -----------------------------------------------------------------------
+    def on_step(self, stamp_ns, parts):
+        """Only the plan's next trial is recorded."""
+        odom, event = parts['odom'], parts['event']
+        index = len(self.trials)
+        if event.trial != index + 1 or index >= len(self.plan):
+            return
+        record = self.rebuilder.add(odom, event)
+        if record is not None:
+            self.end_trial(event, record)
+
+    def end_trial(self, event, record):
+        phase, _, _ = self.plan[len(self.trials)]
+        self.trials.append({'phase': phase, **record})
+        self.report = (f'trial {len(self.trials)}/{len(self.plan)} ({phase}): '
+                       f'{event.outcome} after {event.step} steps')
+        if len(self.trials) < len(self.plan):
+            self._start_next_trial()                 # reported once the sim has reset
+            return
+        self.session_wall_s = (time.perf_counter_ns() - self.resumed_ns) / 1e9
+        self._report_trial()
+        self._finish_when_closed()
+
+    def _report_trial(self, _reset=None):
+        """Log the trial just ended. An info line costs ~0.6 ms (rclpy looks up its
+        caller's source), so between trials it waits until the sim has begun the next
+        one, while the controller acts on its first step."""
+        self.get_logger().info(self.report)
+
+    def _start_next_trial(self):
+        _, schedule, learning = self.plan[len(self.trials)]
+        _, last_schedule, last_learning = self.plan[len(self.trials) - 1]
+        if learning != last_learning:
+            self.controller_params.set_parameters([Parameter('learning', value=learning)],
+                                                  self._then_schedule(schedule, last_schedule))
+        else:
+            self._then_schedule(schedule, last_schedule)(None)
+
+    def _then_schedule(self, schedule, last_schedule):
+        def next_step(future):
+            if future is not None:
+                self._checked_set(future)
+            if schedule != last_schedule:
+                self.sim_params.set_parameters([Parameter('start_schedule', value=schedule)],
+                                               self._then_reset)
+            else:
+                self._then_reset(None)
+        return next_step
+
+    def _then_reset(self, future):
+        if future is not None:
+            self._checked_set(future)
+        self.publish_state(len(self.trials) + 1)
+        self.reset_client.call_async(Trigger.Request()).add_done_callback(self._report_trial)
+
+    def publish_state(self, trial):
+        phase, _, _ = self.plan[trial - 1]
+        self.state_pub.publish(m.trial_state_cdr(phase, trial, len(self.plan),
+                                                     self.movement_threshold_deg))
+
+    # --- the end ------------------------------------------------------------------------
+    def _on_trials_ended(self, msg):
+        self.trials_ended = msg.data
+        self._finish_when_closed()
+
+    def _finish_when_closed(self):
+        """Finish once the controller has closed (and saved) the last trial too."""
+        if self.plan and len(self.trials) == len(self.plan) \
+                and (self.trials_ended or 0) >= len(self.plan) and not self.finished:
+            self.finish()
+
+    def finish(self):
+        result = session_result(self.method, self.scenario, self.params['seed'], self.trials)
+        if self.params['out']:
+            out = Path(self.params['out'])
+            out.mkdir(parents=True, exist_ok=True)
+            (out / 'result.json').write_text(json.dumps(result))
+            (out / 'timing.json').write_text(json.dumps({'session_wall_s': self.session_wall_s}))
+            self.get_logger().info(f'wrote {out / "result.json"}')
+        self.get_logger().info(f'SR learning {result["sr_learning"]}, testing '
+                               f'{result["sr_testing"]}')
+        self.finished = True
+
+
+def main(argv=None):
+    return run_node(ConductorNode, argv)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,63 @@
+"""The QoS of each topic, and `subscribe_steps`, the one way a node takes a step's parts.
+
+The wire format itself (topic names, message <-> core conversions) lives below rclpy
+in `snn_nav.wire.messages`, so that analysis can read bags with it; the QoS profiles
+need rclpy, so they live here, on the ROS floor. A node imports both.
+"""
+import math
+import time
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from snn_nav.wire.messages import StepReader
+
+# Per-step streams: reliable and keep-all, so lockstep never loses a step; a
+# qos_profile_sensor_data (best effort) subscriber still connects to a reliable writer.
+STREAM_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_ALL,
+                        durability=DurabilityPolicy.VOLATILE)
+# Latched: a late joiner (or a bag) gets the last message.
+LATCHED_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, depth=1,
+                         history=HistoryPolicy.KEEP_LAST,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# /reward: one message per step; latched so that a controller that joins after the
+# reward node answered the start-up observation still gets that reward. Nothing moves
+# until every node of the loop is up, so the latched message is always the current
+# step's. Readers keep every message (two arrive back to back when a trial ends).
+REWARD_WRITER_QOS = LATCHED_QOS
+REWARD_READER_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
+                               history=HistoryPolicy.KEEP_ALL,
+                               durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+WARNING_INTERVAL_S = 1.0       # a topic's unreadable messages: one warning a second
+
+
+def subscribe_steps(node, step_parts, on_step, qos_of_part):
+    """Raw subscriptions of `node` to `step_parts` (messages.StepPart), each message read as
+    it comes and matched by stamp (messages.StepReader): on_step(stamp_ns, parts)
+    for every completed step, parts {part name: read value}. qos_of_part(part name).
+
+    A message that cannot be read (malformed, or a reading that is not finite) is
+    skipped with a warning that names it: the node stays up, and the step completes
+    with a good copy of the part (the sim republishes an awaited step) or not at all.
+    """
+    reader = StepReader(step_parts)
+
+    def receiver(step_part):
+        warned_s = [-math.inf]            # at most one warning a second per topic
+
+        def receive(data):
+            try:
+                completed = reader.add(step_part, data)
+            except ValueError as error:
+                if time.monotonic() - warned_s[0] >= WARNING_INTERVAL_S:
+                    warned_s[0] = time.monotonic()
+                    node.get_logger().warning(f'skipped a message: {error}')
+                return
+            for stamp_ns, parts in completed:
+                on_step(stamp_ns, parts)
+        return receive
+
+    for step_part in step_parts:
+        node.create_subscription(step_part.message_type, step_part.topic, receiver(step_part),
+                                 qos_of_part(step_part.part), raw=True)

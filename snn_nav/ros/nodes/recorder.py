@@ -1,0 +1,216 @@
+"""recorder_node: records the stack's topics into one rosbag2-compatible MCAP bag.
+
+Like `ros2 bag record -s mcap`: subscriptions take serialized messages (`raw=True`),
+so nothing is decoded and re-encoded; each topic is subscribed as soon as a publisher
+offers it, with QoS matching that publisher (a latched, transient-local topic such as
+/scenario/map is subscribed transient-local and so arrives even if published long
+before). SIGINT and SIGTERM close the bag with its summary; the bag is flushed every
+`flush_period_s`, so even a SIGKILL keeps what came before. ~/topics_with_messages
+(std_msgs/String, latched: one topic per line) names the topics that have had a message
+in the bag, so a conductor can start a run only once the bag holds its first step.
+
+Usage: recorder_node [--output FILE.mcap] [--topics T ...] [--ros-args -p name:=value ...]
+"""
+import argparse
+import signal
+import sys
+from functools import partial
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from rcl_interfaces.msg import ParameterDescriptor
+from std_msgs.msg import String
+
+from snn_nav.bags.schema import SchemaError, message_class
+from snn_nav.bags.writer import BagWriteError, BagWriter, offered_qos
+from snn_nav.ros.nodes.qos import LATCHED_QOS
+from snn_nav.ros.nodes.runtime import Param
+from snn_nav.ros.scheduling import Role, scheduled_as
+from snn_nav.wire import messages as m
+from snn_nav.wire.message_time import MessageClock
+
+PARAMETERS = (
+    Param('output', 'bags/run.mcap', 'MCAP file to write (overwritten)'),
+    Param('topics', [], 'topics to record (empty: every topic in the graph)'),
+    Param('exclude_topics', ['/rosout', '/parameter_events'], 'topics never recorded'),
+    Param('compression', 'zstd', 'chunk compression: zstd, lz4 or none'),
+    Param('flush_period_s', 0.5, 'seconds a message may wait before its chunk is written '
+          '(what a SIGKILL can lose)'),
+    Param('discovery_period_s', 0.1, 'seconds between looks at the graph for new topics'),
+    Param('queue_depth', 1000, 'messages a subscription buffers while the recorder is busy'),
+)
+
+
+def as_offered_qos(qos):
+    """rclpy's QoSProfile as rosbag2's offered_qos_profiles dict."""
+    return offered_qos(
+        history=qos.history.name.lower(), depth=qos.depth,
+        reliability=qos.reliability.name.lower(), durability=qos.durability.name.lower(),
+        liveliness=qos.liveliness.name.lower(), deadline_ns=qos.deadline.nanoseconds,
+        lifespan_ns=qos.lifespan.nanoseconds,
+        liveliness_lease_duration_ns=qos.liveliness_lease_duration.nanoseconds,
+        avoid_ros_namespace_conventions=qos.avoid_ros_namespace_conventions)
+
+
+def subscription_qos(publisher_qos, depth):
+    """A QoS that matches every publisher: reliable and transient-local only if all are."""
+    reliable = all(q.reliability == ReliabilityPolicy.RELIABLE for q in publisher_qos)
+    latched = all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in publisher_qos)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+
+
+class RecorderNode(Node):
+    """Subscribes to topics as they appear and writes every message into a BagWriter."""
+
+    def __init__(self, **kwargs):
+        super().__init__('recorder', **kwargs)
+        for param in PARAMETERS:
+            # An empty list would be declared a byte array: name the type instead.
+            default = Parameter.Type.STRING_ARRAY if param.default == [] else param.default
+            self.declare_parameter(param.name, default, ParameterDescriptor(
+                description=param.description, read_only=True))
+
+        self.topics = list(self.get_parameter_or('topics').value or [])   # unset: all
+        self.excluded = set(self.get_parameter('exclude_topics').value)
+        self.queue_depth = self.get_parameter('queue_depth').value
+        self.writer = BagWriter(self.get_parameter('output').value,
+                                compression=self.get_parameter('compression').value,
+                                flush_period_s=self.get_parameter('flush_period_s').value)
+        self.message_clock = MessageClock()
+        self.recorded = {}           # topic -> subscription
+        self.with_messages = set()   # topics that have had a message
+        self.status_pub = self.create_publisher(String, '~/topics_with_messages',
+                                                LATCHED_QOS)
+        self.excluded.add(self.status_pub.topic_name)      # not our own status
+        self.failure = None          # a BagWriteError that ended the recording
+        self.get_logger().info(f'recording to {self.writer.path}')
+        self.discover_topics()
+        self.create_timer(self.get_parameter('discovery_period_s').value, self.discover_topics)
+        self.create_timer(self.writer.flush_period_s / 2,
+                          lambda: self.guarded(self.writer.flush_if_due))
+
+    def wanted(self, topic):
+        return topic not in self.excluded and (not self.topics or topic in self.topics)
+
+    def discover_topics(self):
+        """Subscribe to each wanted topic that has publishers and is not recorded yet."""
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self.recorded or not self.wanted(topic):
+                continue
+            publishers = self.get_publishers_info_by_topic(topic)
+            if not publishers:
+                continue        # only subscribers so far: the QoS to match is unknown
+            type_name = types[0]
+            publisher_qos = [p.qos_profile for p in publishers]
+            try:
+                kind = message_class(type_name)
+                self.writer.add_topic(topic, type_name,
+                                      [as_offered_qos(q) for q in publisher_qos],
+                                      str(publishers[0].topic_type_hash))
+            except SchemaError as error:
+                self.get_logger().warning(f'not recording {topic}: {error}')
+                self.excluded.add(topic)
+                continue
+            self.recorded[topic] = self.create_subscription(
+                kind, topic, partial(self.on_message, topic, type_name),
+                subscription_qos(publisher_qos, self.queue_depth), raw=True)
+            self.get_logger().info(f'recording {topic} [{type_name}]')
+
+    def on_message(self, topic, type_name, data):
+        self.guarded(self.writer.write, topic, data, self.message_clock.time_ns(type_name, data))
+        if topic not in self.with_messages:
+            self.with_messages.add(topic)
+            self.status_pub.publish(m.text_cdr('\n'.join(sorted(self.with_messages))))
+
+    def guarded(self, write, *args):
+        """Run one bag write; a failure ends the recording (main loop) instead of raising."""
+        if self.failure is not None:
+            return
+        try:
+            write(*args)
+        except BagWriteError as error:
+            self.failure = error
+
+    def finish(self):
+        """Close the bag with its summary; returns the error that stopped it, if any."""
+        if self.failure is None:
+            try:
+                self.writer.close()
+            except BagWriteError as error:
+                self.failure = error
+        if self.failure is None:
+            self.get_logger().info(f'wrote {self.writer.message_count} messages on '
+                                   f'{len(self.recorded)} topics to {self.writer.path}')
+        return self.failure
+
+
+def drain(node, quiet_s=0.05):
+    """Take the messages already delivered before stopping: spin until none come."""
+    while rclpy.ok() and node.failure is None:
+        before = node.writer.message_count
+        rclpy.spin_once(node, timeout_sec=quiet_s)
+        if node.writer.message_count == before:
+            return
+
+
+def parse_arguments(argv):
+    """Our own options (ROS arguments removed); they become parameter overrides."""
+    parameters = '\n'.join(f'  {p.name} (default {p.default!r}): {p.description}'
+                           for p in PARAMETERS)
+    parser = argparse.ArgumentParser(
+        prog='recorder_node', description=__doc__.split('\n\n')[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog='ROS parameters (--ros-args -p NAME:=VALUE or --params-file FILE.yaml):\n'
+               + parameters)
+    parser.add_argument('--output', help='MCAP file to write (parameter output)')
+    parser.add_argument('--topics', nargs='+', help='topics to record (parameter topics)')
+    args = parser.parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
+    overrides = []
+    if args.output:
+        overrides.append(Parameter('output', value=args.output))
+    if args.topics:
+        overrides.append(Parameter('topics', value=args.topics))
+    return overrides
+
+
+def main(argv=None):
+    argv = sys.argv if argv is None else argv
+    overrides = parse_arguments(argv)
+    # Our own SIGINT/SIGTERM handling: rclpy's would shut the context down before the
+    # bag is closed, and closing it must still be able to log.
+    stop = []
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda number, frame: stop.append(number))
+    with scheduled_as(Role.SIDE):         # every thread of it, the node's included
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        node = RecorderNode(parameter_overrides=overrides)
+    except (BagWriteError, ValueError) as error:
+        print(f'recorder_node: {error}', file=sys.stderr)
+        rclpy.try_shutdown()
+        return 1
+    try:
+        while rclpy.ok() and not stop and node.failure is None:
+            rclpy.spin_once(node, timeout_sec=0.1)
+        drain(node)
+    except ExternalShutdownException:
+        pass
+    finally:
+        failure = node.finish()     # whatever ended the loop, the bag gets its summary
+    node.destroy_node()
+    rclpy.try_shutdown()
+    if failure is not None:
+        print(f'recorder_node: {failure}', file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

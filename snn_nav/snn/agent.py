@@ -1,0 +1,307 @@
+"""The SNN controller behind the agents' protocol (docs/contracts.md).
+
+One control step: encode the observation as the seven groups' Poisson rates (SPEC 2),
+run one SNN window with the weights held constant, steer from the motor neurons'
+rates over the window (SPEC 7), and, while learning, update the weights at the window's
+end with the reward computed from the same observation (SPEC 5 Choice). The terminal
+reward (end_trial) acts on the eligibility left at the end of the last window: its
+integral from then on without further spikes, tau_z * z.
+
+All random draws (initial weights, Poisson spikes) come from the one Generator the
+agent is given, the session's 'network' stream.
+"""
+import functools
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from snn_nav.seeds import rng_from_state_json, rng_state_json
+from snn_nav.snn import config as config_module
+from snn_nav.snn.encoding import group_frequencies_hz
+from snn_nav.snn.lif import LIFConstants, simulate_window
+from snn_nav.snn.network import build_layout, initial_magnitudes, weight_groups
+from snn_nav.snn.plasticity import EligibilityWorkspace, RewardedProjection, TraceConstants, \
+    eligibility_window, remaining_integral
+from snn_nav.snn.poisson import poisson_spikes
+from snn_nav.snn.rewards import GROUP_NAMES
+
+READINGS = ('us_right', 'us_right_diag', 'us_front', 'us_left_diag', 'us_left',
+            'target_distance', 'target_angle')
+SPIKE_GROUP_NAMES = tuple(f'input/{name}' for name in READINGS) + (
+    'hidden/left_E', 'hidden/left_I', 'hidden/right_E', 'hidden/right_I',
+    'motor/left', 'motor/right')
+WARM_UP_RATE_HZ = 50.0         # every input group firing: every kernel does real work
+STATE_ARRAYS = ('v_hidden', 'refractory_hidden', 'v_motor', 'refractory_motor',
+                'p_plus_input', 'p_minus_hidden', 'p_plus_hidden', 'p_minus_motor',
+                'z_ih', 'z_ho')
+
+
+@dataclass(frozen=True)
+class AgentStep:
+    """What an agent answers to one observation.
+
+    theta_deg: steering angle (> 0 turns right); motor_rates_hz: (left, right) rates
+    over the window, or None; group_spike_counts: spikes per SPIKE_GROUP_NAMES entry over
+    the window, or None (Q-learning has neither).
+    """
+    theta_deg: float
+    motor_rates_hz: Optional[np.ndarray]
+    group_spike_counts: Optional[np.ndarray]
+
+
+@dataclass
+class WindowResult:
+    """One window's spike trains (CSR by step) and the motor spike counts."""
+    input_train: tuple
+    hidden_train: tuple
+    motor_train: tuple
+    motor_counts: np.ndarray
+
+
+@functools.lru_cache(maxsize=8)
+def config_yaml(cfg):
+    """cfg as `save` writes it. Configs are frozen, so each is dumped once: YAML costs
+    ~4 ms, most of a save, and the controller node saves at every trial end."""
+    return config_module.to_yaml(cfg)
+
+
+class SNNAgent:
+    """Input (7 x 30 Poisson) -> hidden (two halves) -> two motor LIF neurons, RM-STDP."""
+
+    def __init__(self, cfg, rng, magnitudes=None):
+        if not isinstance(cfg, config_module.SNNConfig):
+            raise TypeError(f'cfg must be an SNNConfig, got {type(cfg).__name__}')
+        self.cfg = cfg
+        self.rng = rng
+        self.layout = build_layout(cfg.network)
+        self.lif = LIFConstants(cfg.neuron, cfg.simulation.dt_ms)
+        self.traces = TraceConstants(cfg.plasticity, cfg.simulation.dt_ms)
+        self.m_ih, self.m_ho = initial_magnitudes(self.layout, rng) if magnitudes is None \
+            else magnitudes
+        layout = self.layout
+        self.projections = (
+            RewardedProjection(self.m_ih, layout.sign_input, layout.group_ih, layout.bound_ih_mv),
+            RewardedProjection(self.m_ho, layout.sign_hidden, layout.group_ho, layout.bound_ho_mv))
+        self._spike_group_of = self._spike_group_map()
+        n_steps = cfg.simulation.steps_per_window
+        self._spike_buffers = LIFConstants.spike_buffers(self.layout.n_hidden, 2, n_steps)
+        self._workspaces = (EligibilityWorkspace(self.layout.n_input, self.layout.n_hidden,
+                                                 n_steps),
+                            EligibilityWorkspace(self.layout.n_hidden, 2, n_steps))
+        self._pending_window = None      # a learning window awaiting `learn`
+        self.begin_trial()
+
+    # -- the agents' protocol ---------------------------------------------------------
+    def begin_trial(self):
+        """Reset the network state (v, refractory, P+, P-, z); weights persist (SPEC 4)."""
+        self._require_no_pending('begin_trial')
+        self._rest_state()
+
+    def _rest_state(self):
+        """The network at rest, as every trial starts."""
+        n_in, n_hid = self.layout.n_input, self.layout.n_hidden
+        v_rest = self.cfg.neuron.v_rest_mv
+        self.state = {
+            'v_hidden': np.full(n_hid, v_rest), 'refractory_hidden': np.zeros(n_hid, np.int64),
+            'v_motor': np.full(2, v_rest), 'refractory_motor': np.zeros(2, np.int64),
+            'p_plus_input': np.zeros(n_in), 'p_minus_hidden': np.zeros(n_hid),
+            'p_plus_hidden': np.zeros(n_hid), 'p_minus_motor': np.zeros(2),
+            'z_ih': np.zeros((n_in, n_hid)), 'z_ho': np.zeros((n_hid, 2)),
+        }
+        self.at_rest = True             # no window since: `save` has no state to keep
+
+    def step(self, obs, reward, learning):
+        """One control step; `reward` (12,) in GROUP_NAMES order is computed from `obs`."""
+        return self._agent_step(self.run_window(self._group_rates_hz(obs), reward, learning))
+
+    def act(self, obs, learning):
+        """Run the window for `obs` and steer; while learning, `learn` must follow.
+
+        The eligibility of the window is left to `learn`: it needs only the window's
+        spikes, so over ROS it runs while the world steps instead of before the command.
+        """
+        return self._agent_step(self._simulate(self._group_rates_hz(obs), learning))
+
+    def _group_rates_hz(self, obs):
+        return group_frequencies_hz(obs, self.cfg.network.frequency_table)
+
+    def _agent_step(self, window):
+        """Steering and introspection from one simulated window."""
+        motor_rates_hz = window.motor_counts / (self.cfg.simulation.window_ms / 1000.0)
+        return AgentStep(theta_deg=self.steering_deg(motor_rates_hz),
+                         motor_rates_hz=motor_rates_hz,
+                         group_spike_counts=self._group_spike_counts(window))
+
+    def learn(self, reward):
+        """The last learning window's update with `reward`, computed from its `obs`."""
+        if self._pending_window is None:
+            raise RuntimeError('learn needs a window to apply: call act(obs, learning=True) '
+                               'first, once per learn')
+        reward = self._check_reward(reward)
+        window, self._pending_window = self._pending_window, None
+        self._apply(reward, *self._eligibility(window))
+
+    def end_trial(self, reward, learning):
+        """The terminal reward on the eligibility left after the last window; then the
+        network is back at rest, as the next trial starts."""
+        self._require_no_pending('end_trial')
+        if learning:
+            reward = self._check_reward(reward)
+            tau_z_ms = self.cfg.plasticity.tau_z_ms
+            self._apply(reward, remaining_integral(self.state['z_ih'], tau_z_ms),
+                        remaining_integral(self.state['z_ho'], tau_z_ms))
+        self._rest_state()
+
+    def warm_up(self):
+        """Load (or compile) every kernel of a session, on a throwaway copy of this agent.
+
+        numba loads a kernel from its cache at its first call: the first window takes
+        ~340 ms and the first learning ~30 ms more, and the first save ~4 ms for the
+        config's YAML. A node that warms up at start-up keeps that out of the lockstep
+        it then serves; this agent is left as it was.
+        """
+        copy = SNNAgent(self.cfg, np.random.default_rng(0),
+                        magnitudes=(self.m_ih.copy(), self.m_ho.copy()))
+        # One learning window calls every kernel (a testing window and a trial's end
+        # call a subset); the reward is non-zero, so the rule runs too.
+        copy.run_window(np.full(len(READINGS), WARM_UP_RATE_HZ),
+                        np.ones(len(GROUP_NAMES)), True)
+        config_yaml(self.cfg)
+
+    # -- the engine --------------------------------------------------------------------
+    def run_window(self, group_rates_hz, reward, learning):
+        """Simulate one window with the seven groups firing at `group_rates_hz`.
+
+        While learning, advance the eligibility and update the weights with `reward`;
+        otherwise the eligibility is not tracked (testing trials never learn).
+        """
+        if learning:
+            self._check_reward(reward)          # a bad reward fails before any draw
+        window = self._simulate(group_rates_hz, learning)
+        if learning:
+            self.learn(reward)
+        return window
+
+    def _simulate(self, group_rates_hz, learning):
+        """The window; while learning, it is left pending for `learn`."""
+        self._require_no_pending('act')
+        self.at_rest = False
+        group_rates_hz = np.asarray(group_rates_hz, dtype=np.float64)
+        input_rates_hz = group_rates_hz[self.layout.input_group]
+        sim = self.cfg.simulation
+        input_train = poisson_spikes(input_rates_hz, sim.steps_per_window, sim.dt_ms, self.rng)
+        state = self.state
+        hid_ptr, hid_neurons, mot_ptr, mot_neurons = simulate_window(
+            *input_train, self.w_ih, self.w_ho, state['v_hidden'], state['refractory_hidden'],
+            state['v_motor'], state['refractory_motor'], *self.lif.as_tuple(),
+            *self._spike_buffers)
+        window = WindowResult(input_train, (hid_ptr, hid_neurons), (mot_ptr, mot_neurons),
+                              np.bincount(mot_neurons, minlength=2).astype(np.float64))
+        if learning:
+            self._pending_window = window
+        return window
+
+    def _eligibility(self, window):
+        """Advance P+, P- and z over a learning window: its integrals of z (ih, ho)."""
+        state = self.state
+        return (eligibility_window(window.input_train, window.hidden_train,
+                                   state['p_plus_input'], state['p_minus_hidden'],
+                                   state['z_ih'], self.traces, self._workspaces[0]),
+                eligibility_window(window.hidden_train, window.motor_train,
+                                   state['p_plus_hidden'], state['p_minus_motor'],
+                                   state['z_ho'], self.traces, self._workspaces[1]))
+
+    def steering_deg(self, motor_rates_hz):
+        """theta = gain * (f_left - f_right), clipped (SPEC 7)."""
+        steering = self.cfg.steering
+        theta = float(steering.gain_deg_per_hz * (motor_rates_hz[0] - motor_rates_hz[1]))
+        return min(max(theta, -steering.max_theta_deg), steering.max_theta_deg)
+
+    def weight_groups(self):
+        """{synapse group: signed weights in mV}, copies (for figures)."""
+        return weight_groups(self.layout, self.w_ih, self.w_ho)
+
+    def _apply(self, reward, integral_ih, integral_ho):
+        """The rule on both projections; a zero reward changes nothing, so it is skipped."""
+        if not np.any(reward):
+            return
+        per_group = np.append(reward, 0.0)        # index -1 (no synapse) -> no reward
+        plasticity = self.cfg.plasticity
+        for projection, integral in zip(self.projections, (integral_ih, integral_ho)):
+            projection.apply_reward(integral, per_group, plasticity.gamma, plasticity.rule)
+
+    def _require_no_pending(self, what):
+        if self._pending_window is not None:
+            raise RuntimeError(f'{what}: the last learning window still awaits its reward; '
+                               'call learn(reward) first')
+
+    @property
+    def w_ih(self):
+        """Signed input -> hidden weights (mV), current with m_ih."""
+        return self.projections[0].w
+
+    @property
+    def w_ho(self):
+        """Signed hidden -> motor weights (mV), current with m_ho."""
+        return self.projections[1].w
+
+    @staticmethod
+    def _check_reward(reward):
+        reward = np.asarray(reward, dtype=np.float64)
+        if reward.shape != (len(GROUP_NAMES),) or not np.all(np.isfinite(reward)):
+            raise ValueError(f'reward must be {len(GROUP_NAMES)} finite values in GROUP_NAMES '
+                             f'order, got {reward!r}')
+        return reward
+
+    def _spike_group_map(self):
+        """For each neuron (input, hidden, motor), its index in SPIKE_GROUP_NAMES."""
+        layout = self.layout
+        hidden = 7 + 2 * layout.hidden_motor + (layout.sign_hidden < 0)
+        return np.r_[layout.input_group, hidden, 11, 12].astype(np.int64)
+
+    def _group_spike_counts(self, window):
+        """Spikes per neuron, then per group: counting per neuron first is cheaper than
+        mapping every spike to its group (~25 against ~55 us a window)."""
+        per_neuron = np.concatenate((
+            np.bincount(window.input_train[1], minlength=self.layout.n_input),
+            np.bincount(window.hidden_train[1], minlength=self.layout.n_hidden),
+            np.bincount(window.motor_train[1], minlength=2)))
+        return np.bincount(self._spike_group_of, weights=per_neuron,
+                           minlength=len(SPIKE_GROUP_NAMES)).astype(np.int64)
+
+    # -- persistence -------------------------------------------------------------------
+    def save(self, path):
+        """Weights, config, RNG state and network state as plain arrays (no pickle).
+
+        A network at rest (between trials, or before its first window) has no state
+        worth writing: `load` rests it again. So a checkpoint at a trial end, the
+        controller node's, is half the size and takes 1.2 instead of 2.8 ms.
+        """
+        self._require_no_pending('save')
+        arrays = {} if self.at_rest else {f'state_{name}': self.state[name]
+                                          for name in STATE_ARRAYS}
+        np.savez(path, m_ih=self.m_ih, m_ho=self.m_ho,
+                 config_yaml=np.array(config_yaml(self.cfg)),
+                 rng_state_json=np.array(rng_state_json(self.rng)), **arrays)
+
+    @classmethod
+    def load(cls, path):
+        """The agent `save` wrote, continuing exactly where it stopped."""
+        with np.load(path, allow_pickle=False) as data:
+            cfg = config_module.from_yaml(str(data['config_yaml']))
+            layout = build_layout(cfg.network)
+            for name, expected in (('m_ih', layout.bound_ih_mv), ('m_ho', layout.bound_ho_mv)):
+                if data[name].shape != expected.shape:
+                    raise ValueError(f'{path}: {name} has shape {data[name].shape}, its '
+                                     f'config needs {expected.shape}')
+            agent = cls(cfg, rng_from_state_json(str(data['rng_state_json'])),
+                        magnitudes=(data['m_ih'].copy(), data['m_ho'].copy()))
+            saved = [name for name in STATE_ARRAYS if f'state_{name}' in data.files]
+            if saved and len(saved) < len(STATE_ARRAYS):
+                missing = sorted(set(STATE_ARRAYS) - set(saved))
+                raise ValueError(f'{path}: its network state lacks {", ".join(missing)}')
+            for name in saved:                  # none: saved at rest
+                agent.state[name][...] = data[f'state_{name}']
+            agent.at_rest = not saved
+        return agent

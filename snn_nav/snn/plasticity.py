@@ -1,0 +1,319 @@
+"""Florian's traces P+, P-, the eligibility z and the two reward-modulated rules (SPEC 4).
+
+For a synapse j -> i: P+_j jumps by A+ at each spike of j, P-_i by A- at each spike of
+i, both decaying with tau+ / tau-; z_ij jumps by P+_j at each spike of i and by P-_i at
+each spike of j, and decays with tau_z. Within a step, presynaptic events read P- before
+this step's postsynaptic spikes, and postsynaptic events read P+ after this step's
+presynaptic spikes: a pre spike that causes a post spike in the same step (the layers
+have no delay) counts as pre-before-post, dt = 0 on the potentiation side.
+
+The reward is constant over a window, so only the integral of z over it matters
+(SPEC 4's note). Between events z decays exactly, so over a window [t0, t1] with jumps
+J_k at times t_k:
+    z(t1) = z(t0) exp(-(t1 - t0) / tau_z) + sum_k J_k exp(-(t1 - t_k) / tau_z)
+    integral of z = tau_z * (z(t0) + sum_k J_k - z(t1))
+Steps advance time by dt; step s's events happen at t0 + (s + 1) dt, so a window's last
+events land on t1 and count towards the next window.
+
+Both sums are gathered at postsynaptic spikes only, which is what makes a window cheap:
+each step with post spikes gets one row over the pre neurons (the jumps a post spike
+then makes, plus the pre side below), and each post neuron adds its spikes' rows into
+its row of a [post, pre] array, several rows a pass, in the same order as one by one.
+A presynaptic spike of j at step s adds P-_i(s) to z_ij, and P-_i(s) is P-_i(t0)
+decayed plus A- decayed from each earlier spike of i; summed over j's spikes, that is
+P-_i(t0) X_j plus, for each spike of i at step u, A- F_j(u), where F_j(u) = sum over j's
+spikes s > u of exp(-(s - u) dt / tau-) is a trace of j's *future* spikes, computed in
+one backward sweep (X_j = F_j(-1)). The decayed sum is the same with each spike
+weighted by exp(-(t1 - t_s) / tau_z) (G_j).
+
+The rules act on magnitudes m = |w| (w = s m): additive m += gamma r integral(z),
+multiplicative m *= exp(gamma r integral(z)) (eq. 8 integrated exactly over a window
+of constant r); then m is clipped to [0, bound].
+"""
+import math
+
+import numpy as np
+from numba import njit
+
+from snn_nav.snn.network import signed_weights
+
+
+class TraceConstants:
+    """The per-step numbers of PlasticityConfig at step dt_ms."""
+
+    def __init__(self, plasticity_cfg, dt_ms):
+        self.decay_plus = math.exp(-dt_ms / plasticity_cfg.tau_plus_ms)
+        self.decay_minus = math.exp(-dt_ms / plasticity_cfg.tau_minus_ms)
+        self.a_plus_mv = plasticity_cfg.a_plus_mv
+        self.a_minus_mv = plasticity_cfg.a_minus_mv
+        self.tau_z_ms = plasticity_cfg.tau_z_ms
+        self.dt_ms = dt_ms
+
+
+class EligibilityWorkspace:
+    """Scratch arrays for one projection's windows, allocated once: fresh arrays of this
+    size cost page faults every window."""
+
+    def __init__(self, n_pre, n_post, n_steps):
+        self.plain = np.empty((n_post, n_pre))
+        self.decayed = np.empty((n_post, n_pre))
+        # Rows only for the steps with post spikes, packed (history_row: step -> row):
+        # a sparse post train (hidden -> motor: ~90 of 500 steps) then stays in cache;
+        # indexing the rows by step instead costs 4-6% of a window.
+        self.rows_plain = np.empty((n_steps, n_pre))
+        self.rows_decayed = np.empty((n_steps, n_pre))
+        self.history_row = np.empty(n_steps, dtype=np.int64)
+        self.integral = np.empty((n_pre, n_post))
+
+    def fits(self, n_pre, n_post, n_steps):
+        return self.integral.shape == (n_pre, n_post) and self.history_row.size == n_steps
+
+
+@njit(cache=True)
+def _accumulate(pre_ptr, pre_neurons, post_ptr, post_neurons, p_plus, p_minus,
+                decay_plus, decay_minus, a_plus, a_minus, tau_z_ms, dt_ms, plain, decayed,
+                rows_plain, rows_decayed, history_row):
+    """The window's jumps of z (plain, and decayed to t1) summed into [post, pre] rows.
+
+    Advances p_plus and p_minus to t1. Returns (X, X_decayed): the pre-side terms that
+    still multiply P-(t0) (see the module docstring).
+    """
+    n_steps, n_pre = pre_ptr.size - 1, p_plus.size
+    history_row[:] = -1
+    # Forward: P+ as postsynaptic events read it (after this step's presynaptic spikes).
+    n_rows = 0
+    for s in range(n_steps):
+        for j in range(n_pre):
+            p_plus[j] *= decay_plus
+        for k in range(pre_ptr[s], pre_ptr[s + 1]):
+            p_plus[pre_neurons[k]] += a_plus
+        if post_ptr[s + 1] > post_ptr[s]:
+            rows_plain[n_rows] = p_plus
+            history_row[s] = n_rows
+            n_rows += 1
+    # Backward: F and G, the traces of future presynaptic spikes, complete each step's
+    # rows (in place of its P+).
+    future = np.zeros(n_pre)
+    future_decayed = np.zeros(n_pre)
+    for u in range(n_steps - 1, -1, -1):
+        to_end = math.exp(-(n_steps - 1 - u) * dt_ms / tau_z_ms)
+        if history_row[u] >= 0:
+            row_plain, row_decayed = rows_plain[history_row[u]], rows_decayed[history_row[u]]
+            for j in range(n_pre):
+                p_hat = row_plain[j]
+                row_plain[j] = p_hat + a_minus * future[j]
+                row_decayed[j] = p_hat * to_end + a_minus * future_decayed[j]
+        for k in range(pre_ptr[u], pre_ptr[u + 1]):
+            future[pre_neurons[k]] += 1.0
+            future_decayed[pre_neurons[k]] += to_end
+        for j in range(n_pre):
+            future[j] *= decay_minus
+            future_decayed[j] *= decay_minus
+    # Each post neuron adds its spikes' rows, latest spike first.
+    neuron_ptr, neuron_rows = _rows_by_neuron(post_ptr, post_neurons, history_row, plain.shape[0])
+    _sum_rows(rows_plain, neuron_ptr, neuron_rows, plain)
+    _sum_rows(rows_decayed, neuron_ptr, neuron_rows, decayed)
+    # P- over the window (after X is taken relative to P-(t0) by the caller).
+    for s in range(n_steps):
+        for i in range(p_minus.size):
+            p_minus[i] *= decay_minus
+        for k in range(post_ptr[s], post_ptr[s + 1]):
+            p_minus[post_neurons[k]] += a_minus
+    return future, future_decayed
+
+
+@njit(cache=True)
+def _rows_by_neuron(post_ptr, post_neurons, history_row, n_post):
+    """The post spike train regrouped by neuron, as CSR (ptr, history rows), each
+    neuron's spikes from its latest to its earliest."""
+    neuron_ptr = np.zeros(n_post + 1, dtype=np.int64)
+    for k in range(post_neurons.size):
+        neuron_ptr[post_neurons[k] + 1] += 1
+    for i in range(n_post):
+        neuron_ptr[i + 1] += neuron_ptr[i]
+    fill = neuron_ptr[:-1].copy()
+    neuron_rows = np.empty(post_neurons.size, dtype=np.int64)
+    for u in range(post_ptr.size - 2, -1, -1):
+        for k in range(post_ptr[u], post_ptr[u + 1]):
+            neuron_rows[fill[post_neurons[k]]] = history_row[u]
+            fill[post_neurons[k]] += 1
+    return neuron_ptr, neuron_rows
+
+
+@njit(cache=True)
+def _sum_rows(rows, neuron_ptr, neuron_rows, out):
+    """out[i] = the sum of rows[neuron_rows[k]] over neuron i's k, added one by one in
+    order; eight or four rows a pass (the same additions, left to right), so each out
+    row is written once per several rows, not once per row.
+
+    lif._add_rows looks alike but groups each four rows as (r0 + r1) + (r2 + r3): each
+    keeps the rounding its results were first computed with, so neither can take the
+    other's order without changing every result.
+    """
+    for i in range(out.shape[0]):
+        target = out[i]
+        target[:] = 0.0
+        k, end = neuron_ptr[i], neuron_ptr[i + 1]
+        while k + 8 <= end:
+            r0, r1, r2, r3 = rows[neuron_rows[k]], rows[neuron_rows[k + 1]], \
+                rows[neuron_rows[k + 2]], rows[neuron_rows[k + 3]]
+            r4, r5, r6, r7 = rows[neuron_rows[k + 4]], rows[neuron_rows[k + 5]], \
+                rows[neuron_rows[k + 6]], rows[neuron_rows[k + 7]]
+            for j in range(target.size):
+                target[j] = (((((((target[j] + r0[j]) + r1[j]) + r2[j]) + r3[j]) + r4[j])
+                              + r5[j]) + r6[j]) + r7[j]
+            k += 8
+        while k + 4 <= end:
+            r0, r1, r2, r3 = rows[neuron_rows[k]], rows[neuron_rows[k + 1]], \
+                rows[neuron_rows[k + 2]], rows[neuron_rows[k + 3]]
+            for j in range(target.size):
+                target[j] = (((target[j] + r0[j]) + r1[j]) + r2[j]) + r3[j]
+            k += 4
+        while k < end:
+            row = rows[neuron_rows[k]]
+            for j in range(target.size):
+                target[j] += row[j]
+            k += 1
+
+
+@njit(cache=True)
+def _close_window(z, integral, plain, decayed, p_minus_start, x_plain, x_decayed,
+                  window_decay, tau_z_ms):
+    """z <- z(t1) and integral <- integral of z over the window, per synapse [pre, post]."""
+    n_pre, n_post = z.shape
+    for j in range(n_pre):
+        for i in range(n_post):
+            z0 = z[j, i]
+            jumps = plain[i, j] + p_minus_start[i] * x_plain[j]
+            z1 = z0 * window_decay + decayed[i, j] + p_minus_start[i] * x_decayed[j]
+            integral[j, i] = tau_z_ms * (z0 + jumps - z1)
+            z[j, i] = z1
+
+
+def eligibility_window(pre_train, post_train, p_plus, p_minus, z, constants, workspace=None):
+    """Advance P+ (pre), P- (post) and z over one window; return the integral of z (mV ms).
+
+    pre_train and post_train are CSR spike trains (ptr, neurons) over the same steps;
+    p_plus, p_minus and z (n_pre, n_post) are updated in place. With a workspace, the
+    integral returned is its array, valid until the next window it serves.
+    """
+    (pre_ptr, pre_neurons), (post_ptr, post_neurons) = pre_train, post_train
+    if pre_ptr.size != post_ptr.size:
+        raise ValueError(f'pre and post spike trains cover {pre_ptr.size - 1} and '
+                         f'{post_ptr.size - 1} steps; they must cover the same window')
+    n_pre, n_post = z.shape
+    n_steps = pre_ptr.size - 1
+    if workspace is None:
+        workspace = EligibilityWorkspace(n_pre, n_post, n_steps)
+    elif not workspace.fits(n_pre, n_post, n_steps):
+        raise ValueError(f'workspace does not fit a window of {n_steps} steps of a '
+                         f'{n_pre} x {n_post} projection')
+    p_minus_start = p_minus.copy()
+    x_plain, x_decayed = _accumulate(
+        pre_ptr, pre_neurons, post_ptr, post_neurons, p_plus, p_minus,
+        constants.decay_plus, constants.decay_minus, constants.a_plus_mv,
+        constants.a_minus_mv, constants.tau_z_ms, constants.dt_ms, workspace.plain,
+        workspace.decayed, workspace.rows_plain, workspace.rows_decayed, workspace.history_row)
+    _close_window(z, workspace.integral, workspace.plain, workspace.decayed, p_minus_start,
+                  x_plain, x_decayed, math.exp(-n_steps * constants.dt_ms / constants.tau_z_ms),
+                  constants.tau_z_ms)
+    return workspace.integral
+
+
+def remaining_integral(z, tau_z_ms):
+    """The integral of z from now on with no further events: tau_z * z (terminal rewards)."""
+    return tau_z_ms * z
+
+
+EXP_SERIES_RADIUS = 0.125
+# 1/n! for n = 0..10: to degree 10 the series' remainder is below 3e-18 relative for
+# |x| <= 1/8; evaluated as below the result is within 2 ulp of exp(x).
+C = tuple(1.0 / math.factorial(n) for n in range(11))
+
+
+@njit(cache=True)
+def _exp_small(x):
+    """exp(x) by its Taylor series to degree 10, within 2 ulp for |x| <= 1/8.
+
+    One window's exponents gamma r integral(z) are small. Estrin's scheme (pairs, then
+    powers x^2, x^4, x^8) keeps the dependency chain short, so unlike libm's exp this
+    vectorises and pipelines over the ~44k synapses of a window.
+    """
+    x2 = x * x
+    x4 = x2 * x2
+    low = (C[0] + C[1] * x) + (C[2] + C[3] * x) * x2
+    high = (C[4] + C[5] * x) + (C[6] + C[7] * x) * x2
+    top = (C[8] + C[9] * x) + C[10] * x2
+    return (low + high * x4) + top * (x4 * x4)
+
+
+def group_runs(group):
+    """Each row's runs of consecutive synapses in one reward group, as CSR over rows:
+    (ptr, start, stop, group). The groups are blocks of the [pre, post] matrix (SPEC 6),
+    so a row has a handful of runs and the rule's rate is constant over each."""
+    group = np.asarray(group)
+    ptr, starts, stops, groups = [0], [], [], []
+    for row in group:
+        edges = np.flatnonzero(np.diff(row)) + 1
+        first = np.r_[0, edges]
+        starts.extend(first)
+        stops.extend(np.r_[edges, row.size])
+        groups.extend(row[first])
+        ptr.append(len(starts))
+    return tuple(np.array(values, dtype=np.int64) for values in (ptr, starts, stops, groups))
+
+
+@njit(cache=True)
+def _update(m, w, sign_pre, integral, run_ptr, run_start, run_stop, run_group, per_group,
+            bound, gamma, multiplicative):
+    """The rule row by row, then w = sign_pre * m; every pass over a whole row vectorises
+    (the series' range is checked by counting, which vectorises, not by a running max)."""
+    n_pre, n_post = m.shape
+    x, factor = np.empty(n_post), np.empty(n_post)
+    for j in range(n_pre):
+        m_row, w_row, integral_row, bound_row = m[j], w[j], integral[j], bound[j]
+        for k in range(run_ptr[j], run_ptr[j + 1]):
+            rate = gamma * per_group[run_group[k]]
+            for i in range(run_start[k], run_stop[k]):
+                x[i] = rate * integral_row[i]
+        if multiplicative:
+            n_outside = 0
+            for i in range(n_post):
+                factor[i] = _exp_small(x[i])
+                n_outside += abs(x[i]) > EXP_SERIES_RADIUS
+            if n_outside:
+                for i in range(n_post):
+                    if abs(x[i]) > EXP_SERIES_RADIUS:
+                        factor[i] = math.exp(x[i])
+            for i in range(n_post):
+                m_row[i] = min(max(m_row[i] * factor[i], 0.0), bound_row[i])
+                w_row[i] = sign_pre[j] * m_row[i]
+        else:
+            for i in range(n_post):
+                m_row[i] = min(max(m_row[i] + x[i], 0.0), bound_row[i])
+                w_row[i] = sign_pre[j] * m_row[i]
+
+
+class RewardedProjection:
+    """One projection's magnitudes m [pre, post], its signed weights w = sign_pre * m
+    (Dale's law, kept current by every update) and what the rule needs per synapse:
+    its reward group (an index into the per-group rewards; the last entry, 0, is for
+    synapses that do not exist) and its bound."""
+
+    def __init__(self, m, sign_pre, group, bound):
+        self.m = m
+        self.sign_pre = np.ascontiguousarray(sign_pre, dtype=np.float64)
+        self.bound = np.ascontiguousarray(bound, dtype=np.float64)
+        self.runs = group_runs(group)
+        self.w = signed_weights(self.sign_pre, m)
+
+    def apply_reward(self, integral, per_group_reward, gamma, rule):
+        """Update m in place by rule 'additive' or 'multiplicative', clip, refresh w.
+
+        `integral` is each synapse's integral of z over the window the reward applies to.
+        """
+        if rule not in ('additive', 'multiplicative'):
+            raise ValueError(f"rule must be 'additive' or 'multiplicative', got {rule!r}")
+        _update(self.m, self.w, self.sign_pre, integral, *self.runs,
+                np.asarray(per_group_reward, dtype=np.float64), self.bound, float(gamma),
+                rule == 'multiplicative')
