@@ -8,8 +8,7 @@ import importlib
 import sys
 
 from snn_nav import __version__
-
-METHODS = ('Q', 'S1', 'S2', 'S3', 'S4')
+from snn_nav.experiments.methods import METHODS
 
 
 def _handler(target):

@@ -1,7 +1,8 @@
 """The typed config: presets S1-S4 (Table II), overrides, YAML round trip, clear errors."""
 import pytest
 
-from snn_nav.snn.config import ConfigError, SNNConfig, from_yaml, load_overrides, method_config, \
+from snn_nav.experiments.methods import method_config
+from snn_nav.snn.config import ConfigError, SNNConfig, from_yaml, load_overrides, snn_config, \
     to_yaml
 
 
@@ -12,7 +13,7 @@ from snn_nav.snn.config import ConfigError, SNNConfig, from_yaml, load_overrides
     ('S4', 'proposed', 'proposed', 'multiplicative', 1.3),
 ])
 def test_presets_are_table_two(method, hidden, table, rule, k):
-    cfg = method_config(method)
+    cfg = snn_config(method)
     assert isinstance(cfg, SNNConfig) and cfg.method == method
     assert (cfg.network.hidden, cfg.network.frequency_table) == (hidden, table)
     assert (cfg.plasticity.rule, cfg.reward.k) == (rule, k)
@@ -22,13 +23,13 @@ def test_presets_are_table_two(method, hidden, table, rule, k):
 
 
 def test_nested_and_dotted_overrides_and_yaml_round_trip(tmp_path):
-    cfg = method_config('S4', {'neuron': {'tau_m_ms': 10}, 'simulation.window_ms': 250})
+    cfg = snn_config('S4', {'neuron': {'tau_m_ms': 10}, 'simulation.window_ms': 250})
     assert cfg.neuron.tau_m_ms == 10.0 and isinstance(cfg.neuron.tau_m_ms, float)
     assert cfg.simulation.steps_per_window == 250
     assert from_yaml(to_yaml(cfg)) == cfg
     path = tmp_path / 'over.yaml'
     path.write_text('plasticity:\n  gamma_multiplicative: 3.0e-5\nreward.routing: global\n')
-    over = method_config('S4', load_overrides(path))
+    over = snn_config('S4', load_overrides(path))
     assert over.plasticity.gamma_multiplicative == 3e-5 and over.reward.routing == 'global'
 
 
@@ -43,12 +44,14 @@ def test_nested_and_dotted_overrides_and_yaml_round_trip(tmp_path):
 ])
 def test_bad_overrides_are_named(overrides, message):
     with pytest.raises(ConfigError, match=message):
-        method_config('S4', overrides)
+        snn_config('S4', overrides)
 
 
 def test_unknown_method_and_unreadable_file_are_named(tmp_path):
-    with pytest.raises(ConfigError, match='method'):
+    with pytest.raises(ConfigError, match="method: must be one of .*, got 'S5'"):
         method_config('S5')
+    with pytest.raises(ConfigError, match="method: must be one of .*'S4'\\), got 'Q'"):
+        snn_config('Q')          # an SNN preset only
     bad = tmp_path / 'bad.yaml'
     bad.write_text('- a list\n')
     with pytest.raises(ConfigError, match='bad.yaml'):

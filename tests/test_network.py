@@ -2,14 +2,14 @@
 import numpy as np
 import pytest
 
-from snn_nav.snn.config import method_config
+from snn_nav.snn.config import snn_config
 from snn_nav.snn.network import NO_GROUP, build_layout, initial_magnitudes, signed_weights
 from snn_nav.snn.rewards import GROUP_NAMES, route
 
 
 @pytest.mark.parametrize('method, n_e, n_i', [('S1', 210, 0), ('S4', 104, 104)])
 def test_layer_sizes_and_halves(method, n_e, n_i):
-    layout = build_layout(method_config(method).network)
+    layout = build_layout(snn_config(method).network)
     assert layout.n_input == 210
     assert np.sum(layout.sign_input > 0) == 105 and np.sum(layout.sign_input < 0) == 105
     assert np.sum(layout.sign_hidden > 0) == n_e and np.sum(layout.sign_hidden < 0) == n_i
@@ -23,14 +23,14 @@ def test_layer_sizes_and_halves(method, n_e, n_i):
 
 
 def test_bounds_of_table_one():
-    reference = build_layout(method_config('S2').network)
+    reference = build_layout(snn_config('S2').network)
     assert np.all(reference.bound_ih_mv == 5.0)
-    proposed = build_layout(method_config('S4').network)
+    proposed = build_layout(snn_config('S4').network)
     onto_inhibitory = proposed.sign_hidden < 0
     assert np.all(proposed.bound_ih_mv[:, onto_inhibitory] == 2.5)
     assert np.all(proposed.bound_ih_mv[:, ~onto_inhibitory] == 5.0)
     assert proposed.bound_ih_mv.mean() == pytest.approx(3.75)     # half 5 mV, half 2.5 mV
-    other = build_layout(method_config(
+    other = build_layout(snn_config(
         'S4', {'network.reduced_bound_synapses': 'onto_hidden_E'}).network)
     assert np.all(other.bound_ih_mv[:, other.sign_hidden > 0] == 2.5)
     for layout in (reference, proposed):
@@ -42,7 +42,7 @@ def test_bounds_of_table_one():
 
 @pytest.mark.parametrize('method', ['S1', 'S4'])
 def test_initial_weights_obey_dale_and_bounds(method):
-    layout = build_layout(method_config(method).network)
+    layout = build_layout(snn_config(method).network)
     m_ih, m_ho = initial_magnitudes(layout, np.random.default_rng(0))
     assert np.all((m_ih >= 0) & (m_ih <= layout.bound_ih_mv))
     assert np.all((m_ho >= 0) & (m_ho <= layout.bound_ho_mv))
@@ -56,7 +56,7 @@ def test_initial_weights_obey_dale_and_bounds(method):
 @pytest.mark.parametrize('method', ['S1', 'S4'])
 def test_every_synapse_gets_its_motors_reward_with_the_sign_of_its_path(method):
     """SPEC 6 per synapse: r s_pre s_hidden (input-to-hidden), r s_hidden (hidden-to-motor)."""
-    layout = build_layout(method_config(method).network)
+    layout = build_layout(snn_config(method).network)
     r = np.array([0.8, -1.7])
     per_group = np.append(route(*r, 'fine'), 0.0)
     r_of_hidden = r[layout.hidden_motor]

@@ -4,7 +4,7 @@ import pytest
 
 from sim_node.observation import Observation
 from sim_node.world import Outcome
-from snn_nav.snn.config import RewardConfig, method_config
+from snn_nav.snn.config import RewardConfig, snn_config
 from snn_nav.snn.rewards import GROUP_NAMES, group_rewards, motor_rewards, obstacle_side, route
 
 A_RULE = RewardConfig(k=0.3)
@@ -93,7 +93,7 @@ def test_global_routing_is_unsigned():
 
 
 def test_group_rewards_is_motor_rewards_then_route():
-    cfg = method_config('S3', {'reward.routing': 'global'})
+    cfg = snn_config('S3', {'reward.routing': 'global'})
     observation = obs([3.0, 0.4, 3.0, 3.0, 3.0])
     expected = route(*motor_rewards(observation, 'running', cfg.reward), 'global')
     np.testing.assert_array_equal(group_rewards(observation, 'running', cfg), expected)

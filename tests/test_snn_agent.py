@@ -5,8 +5,9 @@ import numpy as np
 import pytest
 
 from sim_node.observation import Observation
+from snn_nav.experiments.qlearning import QLearningConfig
 from snn_nav.snn.agent import SPIKE_GROUP_NAMES, SNNAgent
-from snn_nav.snn.config import method_config
+from snn_nav.snn.config import snn_config
 from snn_nav.snn.lif import _add_rows, lif_step
 from snn_nav.snn.poisson import poisson_spikes
 from snn_nav.snn.rewards import GROUP_NAMES, route
@@ -17,7 +18,7 @@ REWARD = route(1.2, -0.9)
 
 
 def agent_of(method='S4', seed=0, overrides=None):
-    return SNNAgent(method_config(method, overrides), np.random.default_rng(seed))
+    return SNNAgent(snn_config(method, overrides), np.random.default_rng(seed))
 
 
 def steps_of(train, n_steps):
@@ -225,7 +226,7 @@ def test_bad_reward_is_named():
     with pytest.raises(ValueError, match=f'{len(GROUP_NAMES)} finite values'):
         agent.step(OBS, np.zeros(3), True)
     with pytest.raises(TypeError, match='SNNConfig'):
-        SNNAgent(method_config('Q'), np.random.default_rng(0))
+        SNNAgent(QLearningConfig(), np.random.default_rng(0))
 
 
 def test_act_then_learn_is_step_bit_for_bit():

@@ -1,7 +1,7 @@
 """Trials rebuilt from /odom + /trial/outcome, and what counts as a steering movement."""
 from snn_nav.bags.trial_rebuild import TrialRebuilder
+from snn_nav.experiments.methods import method_config
 from snn_nav.experiments.session import movement_threshold_deg
-from snn_nav.snn import config
 from snn_nav.wire import messages as m
 
 PERIOD_S = 0.5
@@ -34,7 +34,7 @@ def test_a_trial_whose_start_was_missed_yields_nothing():
 
 
 def test_the_movement_threshold_is_the_method_configs():
-    assert movement_threshold_deg(config.method_config('Q')) == 1.0
-    assert movement_threshold_deg(config.method_config('S4')) == 1.0
-    assert movement_threshold_deg(config.method_config(
+    assert movement_threshold_deg(method_config('Q')) == 1.0
+    assert movement_threshold_deg(method_config('S4')) == 1.0
+    assert movement_threshold_deg(method_config(
         'S2', {'steering.movement_threshold_deg': 4.5})) == 4.5

@@ -3,6 +3,7 @@ import pytest
 
 from snn_nav.cli import main
 from snn_nav.experiments import tune
+from snn_nav.experiments.methods import METHODS, method_config
 from snn_nav.snn import config
 
 optuna = pytest.importorskip('optuna')
@@ -26,7 +27,7 @@ def test_tune_writes_a_study_that_a_second_call_resumes(tmp_path):
     assert len(trials) == 4
     assert [t.params for t in trials[:3]] == [t.params for t in first]   # resumed, not redone
     overrides = config.load_overrides(tmp_path / 'best.yaml')
-    cfg = config.method_config('S4', overrides)
+    cfg = method_config('S4', overrides)
     best = study.best_params
     assert cfg.plasticity.gamma_multiplicative == best['plasticity.gamma_multiplicative']
     assert cfg.steering.gain_deg_per_hz == best['steering.gain_deg_per_hz']
@@ -62,7 +63,7 @@ def test_tuning_on_reported_seeds_is_refused(tmp_path, capsys):
 
 
 def test_search_space_is_the_open_parameters_of_the_rule_in_use():
-    paths = {method: [p.path for p in tune.search_space(method)] for method in config.METHODS}
+    paths = {method: [p.path for p in tune.search_space(method)] for method in METHODS}
     for method, rule in (('S1', 'additive'), ('S2', 'multiplicative'),
                          ('S3', 'additive'), ('S4', 'multiplicative')):
         gammas = [path for path in paths[method] if 'gamma' in path]
@@ -72,7 +73,7 @@ def test_search_space_is_the_open_parameters_of_the_rule_in_use():
         # Every searched path is a real config field: setting it to its upper bound shows.
         space = tune.search_space(method)
         highs = tune.nested({parameter.path: parameter.high for parameter in space})
-        cfg = config.to_dict(config.method_config(method, highs))
+        cfg = config.to_dict(method_config(method, highs))
         for parameter in space:
             node = cfg
             for part in parameter.path.split('.'):

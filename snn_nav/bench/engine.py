@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from snn_nav.snn.agent import SNNAgent
-from snn_nav.snn.config import method_config
+from snn_nav.snn.config import snn_config
 from snn_nav.snn.rewards import route
 
 METHOD = 'S4'
@@ -34,7 +34,7 @@ BRIAN2_TARGET = 'cython'
 
 def bench_setup():
     """The benchmark's agent and its two alternating per-group rewards."""
-    agent = SNNAgent(method_config(METHOD), np.random.default_rng(SEED))
+    agent = SNNAgent(snn_config(METHOD), np.random.default_rng(SEED))
     return agent, (route(1.0, -1.0), route(-1.0, 1.0))
 
 

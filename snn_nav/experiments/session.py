@@ -17,6 +17,7 @@ from tqdm import tqdm
 from sim_node.scenario import load_scenario
 from sim_node.world import Outcome, World
 from snn_nav.experiments import qlearning
+from snn_nav.experiments.methods import method_config
 from snn_nav.seeds import session_streams
 from snn_nav.snn import config, rewards
 from snn_nav.snn.agent import SNNAgent
@@ -44,7 +45,7 @@ def movement_threshold_deg(cfg):
 
 def build_learner(method, overrides, streams):
     """The learner of a method ('Q', 'S1'..'S4') with its config overrides applied."""
-    cfg = config.method_config(method, overrides)
+    cfg = method_config(method, overrides)
     if method == 'Q':
         return Learner(qlearning.QLearningAgent(cfg, streams.policy),
                        lambda obs, outcome: qlearning.q_reward(obs, outcome, cfg),

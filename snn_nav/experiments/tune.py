@@ -24,7 +24,8 @@ import yaml
 
 from sim_node.scenario import ScenarioError, load_scenario
 from snn_nav.experiments import sweep
-from snn_nav.snn import config
+from snn_nav.experiments.methods import method_config
+from snn_nav.snn.config import snn_config
 
 NMV_TIE_BREAK = 1e-6
 REPORTED_SEEDS = range(0, 10)      # `snn-nav reproduce`'s default seeds: never tuned on
@@ -71,7 +72,7 @@ def search_space(method):
     """The open parameters of `method`: only the gamma of the rule it uses."""
     if method == 'Q':
         return Q_SPACE
-    return (GAMMA[config.method_config(method).plasticity.rule],) + SNN_SPACE
+    return (GAMMA[snn_config(method).plasticity.rule],) + SNN_SPACE
 
 
 def nested(dotted):
@@ -214,7 +215,7 @@ def tune(method, scenario, trials, seeds, out_dir, storage=None, study_name=None
     except ScenarioError as error:
         raise TuneError(f'--scenario {scenario!r}: {error}') from None
     try:
-        config.method_config(method, nested({p.path: p.low for p in search_space(method)}))
+        method_config(method, nested({p.path: p.low for p in search_space(method)}))
     except ValueError as error:
         raise TuneError(f'search space of {method} does not fit its config: {error}') from None
     out_dir = Path(out_dir)

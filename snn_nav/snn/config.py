@@ -14,8 +14,7 @@ from pathlib import Path
 import yaml
 
 PRESETS_DIR = Path(__file__).parent / 'presets'
-SNN_METHODS = ('S1', 'S2', 'S3', 'S4')
-METHODS = ('Q',) + SNN_METHODS
+SNN_METHODS = ('S1', 'S2', 'S3', 'S4')        # the presets
 
 
 class ConfigError(ValueError):
@@ -27,7 +26,8 @@ def _require(condition, where, message):
         raise ConfigError(f'{where}: {message}')
 
 
-def _one_of(value, choices, where):
+def one_of(value, choices, where):
+    """A ConfigError at `where` unless `value` is one of `choices`."""
     _require(value in choices, where, f'must be one of {choices}, got {value!r}')
 
 
@@ -52,9 +52,9 @@ class NetworkConfig:
     reduced_bound_synapses: str = 'onto_hidden_I'
 
     def __post_init__(self):
-        _one_of(self.hidden, ('reference', 'proposed'), 'NetworkConfig.hidden')
-        _one_of(self.frequency_table, ('reference', 'proposed'), 'NetworkConfig.frequency_table')
-        _one_of(self.reduced_bound_synapses, ('onto_hidden_I', 'onto_hidden_E', 'none'),
+        one_of(self.hidden, ('reference', 'proposed'), 'NetworkConfig.hidden')
+        one_of(self.frequency_table, ('reference', 'proposed'), 'NetworkConfig.frequency_table')
+        one_of(self.reduced_bound_synapses, ('onto_hidden_I', 'onto_hidden_E', 'none'),
                 'NetworkConfig.reduced_bound_synapses')
         _positive(self, ('n_input_e_per_group', 'n_input_i_per_group', 'w_max_mv',
                          'reduced_bound_mv'))
@@ -114,7 +114,7 @@ class PlasticityConfig:
     gamma_additive: float = 2.5e-5
 
     def __post_init__(self):
-        _one_of(self.rule, ('additive', 'multiplicative'), 'PlasticityConfig.rule')
+        one_of(self.rule, ('additive', 'multiplicative'), 'PlasticityConfig.rule')
         _positive(self, ('a_plus_mv', 'tau_plus_ms', 'tau_minus_ms', 'tau_z_ms'))
         _require(self.a_minus_mv < 0, 'PlasticityConfig.a_minus_mv',
                  f'must be < 0 (depression), got {self.a_minus_mv}')
@@ -139,7 +139,7 @@ class RewardConfig:
     routing: str = 'fine'        # 'fine' (SPEC 6 signs) or 'global' (the paper's poor ablation)
 
     def __post_init__(self):
-        _one_of(self.routing, ('fine', 'global'), 'RewardConfig.routing')
+        one_of(self.routing, ('fine', 'global'), 'RewardConfig.routing')
         _positive(self, ('d_safe_px', 'd_tar_px'))
 
 
@@ -252,19 +252,11 @@ def load_overrides(path):
 
 def preset(method):
     """The overrides of preset `method` (S1-S4), read from snn_nav/snn/presets/."""
-    _one_of(method, SNN_METHODS, 'method')
+    one_of(method, SNN_METHODS, 'method')
     return load_overrides(PRESETS_DIR / f'{method}.yaml')
 
 
-def method_config(method, overrides=None):
-    """The config of `method` ('Q', 'S1'..'S4') with optional overrides applied.
-
-    'Q' returns `snn_nav.experiments.qlearning.QLearningConfig`; S1-S4 an `SNNConfig`
-    from the preset.
-    """
-    _one_of(method, METHODS, 'method')
-    if method == 'Q':
-        from snn_nav.experiments.qlearning import QLearningConfig
-        return merge(QLearningConfig(), overrides, 'Q')
+def snn_config(method, overrides=None):
+    """The SNNConfig of preset `method` (S1-S4) with optional overrides applied."""
     cfg = merge(SNNConfig(method=method), preset(method), f'preset {method}')
     return merge(cfg, overrides, method)

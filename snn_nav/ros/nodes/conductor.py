@@ -31,6 +31,7 @@ from std_srvs.srv import Trigger
 
 from sim_node.scenario import load_scenario
 from snn_nav.bags.trial_rebuild import TrialRebuilder
+from snn_nav.experiments.methods import method_config
 from snn_nav.experiments.session import movement_threshold_deg, session_phases, session_result
 from snn_nav.ros.nodes.qos import LATCHED_QOS, STREAM_QOS, subscribe_steps
 from snn_nav.ros.nodes.runtime import BaseNode, Param, main as run_node
@@ -76,7 +77,7 @@ class ConductorNode(BaseNode):
         # What counts as a steering movement is the learner's own; it goes out on
         # /trial/state so that a bag's analysis counts N_mv as this run does.
         self.movement_threshold_deg = movement_threshold_deg(
-            config.method_config(self.method, overrides))
+            method_config(self.method, overrides))
         self.rebuilder = TrialRebuilder(float(p['control_period_s']), self.movement_threshold_deg)
         self.controller = m.controller_node_name(self.method)
         self.trials = []

@@ -28,6 +28,7 @@ from std_msgs.msg import Float32MultiArray, Float64MultiArray, UInt32
 
 from sim_node.observation import PX_PER_M
 from sim_node.world import STEP_PX
+from snn_nav.experiments.methods import METHODS
 from snn_nav.experiments.session import build_learner
 from snn_nav.ros.background_file import BackgroundFileWriter
 from snn_nav.ros.nodes.qos import LATCHED_QOS, REWARD_READER_QOS, STREAM_QOS, subscribe_steps
@@ -58,7 +59,7 @@ COMMON_PARAMETERS = (
 class AgentNode(BaseNode):
     """An agent of the experiment protocol (SNN or Q-learning) on ROS topics."""
     METHOD = None               # fixed method, or None: the `method` parameter
-    ALLOWED_METHODS = config.METHODS
+    ALLOWED_METHODS = METHODS
 
     def __init__(self, name):
         super().__init__(name)

@@ -38,7 +38,7 @@ class RewardNode(BaseNode):
             raise ValueError(f'parameter method must be one of {config.SNN_METHODS}, '
                              f'got {p["method"]!r}')
         overrides = config.load_overrides(p['config']) if p['config'] else None
-        self.cfg = config.method_config(p['method'], overrides)
+        self.cfg = config.snn_config(p['method'], overrides)
         subscribe_steps(self, m.STEP_PARTS, self.publish_reward, lambda part: STREAM_QOS)
         self.pub = self.create_publisher(Float64MultiArray, m.REWARD, REWARD_WRITER_QOS)
 

@@ -1,0 +1,21 @@
+"""The methods a session can run: 'Q' (the Q-learning baseline) and the SNN presets S1-S4.
+
+The one place that knows both kinds of learner, so that the SNN's config
+(`snn.config`) need not know Q-learning's, whose own config imports the SNN's
+RewardConfig: neither imports the other. Cheap to import (the CLI's choices come from
+here): Q-learning's module, which loads numpy, the world and the SNN agent, is imported
+only when its config is asked for.
+"""
+from snn_nav.snn.config import SNN_METHODS, merge, one_of, snn_config
+
+METHODS = ('Q',) + SNN_METHODS
+
+
+def method_config(method, overrides=None):
+    """The config of `method` ('Q', 'S1'..'S4') with optional overrides applied: a
+    `qlearning.QLearningConfig` for 'Q', the preset's `SNNConfig` for S1-S4."""
+    one_of(method, METHODS, 'method')
+    if method == 'Q':
+        from snn_nav.experiments.qlearning import QLearningConfig
+        return merge(QLearningConfig(), overrides, 'Q')
+    return snn_config(method, overrides)
