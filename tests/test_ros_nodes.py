@@ -82,6 +82,10 @@ def test_late_joining_controller_runs_and_the_graph_is_as_documented(ros_domain,
         except AssertionError:
             raise AssertionError(f'the graph has {documented()}') from None
         assert 'target' in probe.received[m.SCENARIO_MAP][0].data
+        # The probe may match the reward node's writer after the controller did (and the
+        # graph above has /reward from the probe's own reader): its latched last reward
+        # then comes later.
+        probe.spin_until(lambda: probe.received[m.REWARD], 30, 'a /reward message')
         rewards = probe.received[m.REWARD]
         assert [dim.label for dim in rewards[0].layout.dim] == list(GROUP_NAMES)
         events = steps_of(probe)
