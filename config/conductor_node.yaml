@@ -20,3 +20,5 @@ conductor:
     control_period_s: 1.0
     # name of a recorder node to wait for: trial 1 resumes only once it subscribes every per-step topic (empty: none)
     recorder: ''
+    # inherit (threads as started) | loop_roles (SCHED_BATCH where the node's role in the loop says)
+    thread_scheduling: inherit

@@ -8,3 +8,5 @@ reward:
     config: ''
     # wait this long before each reward (fault injection: lockstep must not depend on timing)
     added_latency_s: 0.0
+    # inherit (threads as started) | loop_roles (SCHED_BATCH where the node's role in the loop says)
+    thread_scheduling: inherit

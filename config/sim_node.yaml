@@ -22,3 +22,5 @@ sim:
     republish_period_s: 0.5
     # realtime: hold still after this long without a command (s)
     watchdog_timeout_s: 2.0
+    # inherit (threads as started) | loop_roles (SCHED_BATCH where the node's role in the loop says)
+    thread_scheduling: inherit

@@ -16,3 +16,5 @@ snn_controller:
     control_period_s: 1.0
     # reliable (lockstep) | sensor_data (best effort, for a real robot's scan)
     sensor_qos: reliable
+    # inherit (threads as started) | loop_roles (SCHED_BATCH where the node's role in the loop says)
+    thread_scheduling: inherit

@@ -273,6 +273,11 @@ def test_launcher_starts_the_first_trial_as_the_protocol_needs():
     assert sorted(q) == ['conductor', 'qlearning', 'sim']
     assert sorted(s4) == ['conductor', 'recorder', 'reward', 'sim', 'snn_controller']
     assert "scenario:='1'" in s4['sim'] and 'paused:=true' in s4['sim']
+    assert all("thread_scheduling:='inherit'" in argv for argv in [*q.values(), *s4.values()])
+    asked = stack_commands(build_parser().parse_args(['--method', 'S4', '--scenario', '1',
+                                                      '--record', 'x.mcap',
+                                                      '--thread-scheduling', 'loop_roles']))
+    assert all("thread_scheduling:='loop_roles'" in argv for argv in asked.values())
 
 
 def test_trial_state_is_readable_yaml():
@@ -359,6 +364,8 @@ def node_classes():
 @pytest.mark.parametrize('name', sorted(node_classes()))
 def test_parameter_files_hold_every_declared_default(name):
     from snn_nav.ros.launch import PARAMS_FILES, config_dir
+    from snn_nav.ros.nodes.runtime import RUNTIME_PARAMETERS
     cls = node_classes()[name]
     data = yaml.safe_load((config_dir() / PARAMS_FILES[name]).read_text())
-    assert data[name]['ros__parameters'] == {p.name: p.default for p in cls.PARAMETERS}
+    assert data[name]['ros__parameters'] == {p.name: p.default
+                                             for p in cls.PARAMETERS + RUNTIME_PARAMETERS}

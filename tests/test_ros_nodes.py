@@ -138,11 +138,15 @@ def test_a_malformed_command_is_ignored_naming_it_and_the_next_one_steps(ros_dom
         assert 'ignored a command: geometry_msgs/Twist on /cmd_vel: truncated' in stderr
 
 
-def test_bad_parameter_is_named_and_exits_non_zero(python):
-    result = subprocess.run(node(python, 'sim_node.node', 'mode:=sideways'),
+@pytest.mark.parametrize('param,problem', [
+    ('mode:=sideways', 'parameter mode must be one of'),
+    ('thread_scheduling:=batch', "parameter thread_scheduling must be one of ('inherit', "
+                                 "'loop_roles'), got 'batch'")])
+def test_bad_parameter_is_named_and_exits_non_zero(python, param, problem):
+    result = subprocess.run(node(python, 'sim_node.node', param),
                             capture_output=True, text=True, timeout=60)
     assert result.returncode == 2
-    assert 'parameter mode must be one of' in result.stderr
+    assert problem in result.stderr
 
 
 LIDAR_STAMP_NS = 1_000_000_000

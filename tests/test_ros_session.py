@@ -113,8 +113,12 @@ def scheduling_of(pid):
     return os.sched_getscheduler(pid), dds
 
 
-def test_under_normal_scheduling_only_the_loop_preempts_the_sim(ros_domain, spawn, tmp_path):
-    """The side nodes run SCHED_BATCH, and so do the sim's Fast DDS threads; the sim's
+@pytest.mark.parametrize('thread_scheduling', ['inherit', 'loop_roles'])
+def test_nodes_schedule_their_threads_only_when_asked(ros_domain, spawn, tmp_path,
+                                                      thread_scheduling):
+    """By default (inherit) every thread of every node keeps its scheduling. Asked
+    (loop_roles), only the loop preempts the sim under normal scheduling: the side nodes
+    (the recorder too) run SCHED_BATCH, and so do the sim's Fast DDS threads; the sim's
     executor thread and the controller's stay normal (snn_nav.ros.scheduling); with
     --controller-cpu the controller has that CPU to itself, and its Fast DDS threads run
     SCHED_BATCH. Read once trial 1 is over, every node being up; the slow reward node
@@ -122,22 +126,30 @@ def test_under_normal_scheduling_only_the_loop_preempts_the_sim(ros_domain, spaw
     out = tmp_path / 'ros'
     cpus = os.sched_getaffinity(0)
     pinning = ('--controller-cpu', str(max(cpus))) if len(cpus) > 1 else ()
-    process = spawn(launcher('S4', out, '--reward-latency-s', '0.3', *pinning, learn=1,
-                             test=1, step_limit=SLOW_STEP_LIMIT),
+    process = spawn(launcher('S4', out, '--reward-latency-s', '0.3', *pinning,
+                             '--thread-scheduling', thread_scheduling,
+                             '--record', str(tmp_path / 'run.mcap'), learn=1, test=1,
+                             step_limit=SLOW_STEP_LIMIT),
                     stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     seen, log = watch_launcher(process, lambda pids, line: {
         name: (scheduling_of(pid), os.sched_getaffinity(pid)) for name, pid in pids.items()}
         if 'trial 1/2' in line else None)
     assert process.returncode == 0, log
     batch, normal = os.SCHED_BATCH, os.SCHED_OTHER
-    assert {name: policies for name, (policies, _) in seen.items()} == {
-        'sim': (normal, {batch}), 'snn_controller': (normal, {batch if pinning else normal}),
-        'conductor': (batch, {batch}), 'reward': (batch, {batch})}
+    if thread_scheduling == 'inherit':              # as the launcher (this test) runs
+        inherited = os.sched_getscheduler(0)
+        expected = dict.fromkeys(('sim', 'snn_controller', 'conductor', 'reward',
+                                  'recorder'), (inherited, {inherited}))
+    else:
+        expected = {'sim': (normal, {batch}),
+                    'snn_controller': (normal, {batch if pinning else normal}),
+                    **dict.fromkeys(('conductor', 'reward', 'recorder'), (batch, {batch}))}
+    assert {name: policies for name, (policies, _) in seen.items()} == expected
     if pinning:
         controller_cpu = {max(cpus)}
         assert {name: affinity for name, (_, affinity) in seen.items()} == {
             'snn_controller': controller_cpu,
-            **dict.fromkeys(('sim', 'conductor', 'reward'), cpus - controller_cpu)}
+            **dict.fromkeys(('sim', 'conductor', 'reward', 'recorder'), cpus - controller_cpu)}
 
 
 def test_a_controller_cpu_outside_this_machine_is_refused_naming_it(tmp_path):

@@ -11,7 +11,10 @@ All of that is done twice: with normal scheduling, and with both sides under
 SCHED_FIFO (the launcher's --realtime-priority, the bench's own process for the
 in-process runs) where that is permitted; --json writes both figures' dicts as a list.
 With two CPUs or more the controller gets one of its own (the launcher's
---controller-cpu), as the one-process loop has the one it runs on.
+--controller-cpu), as the one-process loop has the one it runs on. The nodes schedule
+their threads by their roles in the loop (the launcher's --thread-scheduling
+loop_roles: what must not preempt the sim's step runs SCHED_BATCH), and the output
+says so: a node left to itself does not.
 """
 import json
 import os
@@ -27,6 +30,7 @@ from snn_nav.ros.launch import realtime_scheduling
 METHOD, SCENARIO, SEED = 'S4', '1', 0
 N_LEARN, N_TEST = 5, 5
 REALTIME_PRIORITY = 10
+THREAD_SCHEDULING = 'loop_roles'
 
 
 def in_process_s():
@@ -49,7 +53,7 @@ def ros_s(out_dir, priority, cpu):
     argv = [sys.executable, '-m', 'snn_nav.ros.launch', '--isolated', '--method', METHOD,
             '--scenario', SCENARIO, '--seed', str(SEED), '--learn', str(N_LEARN),
             '--test', str(N_TEST), '--out', str(out_dir),
-            '--realtime-priority', str(priority)]
+            '--realtime-priority', str(priority), '--thread-scheduling', THREAD_SCHEDULING]
     if cpu is not None:
         argv += ['--controller-cpu', str(cpu)]
     run = subprocess.run(argv, capture_output=True, text=True)
@@ -80,7 +84,7 @@ def measure(priority=0):
             'ros_over_in_process': ros_wall_s / in_process_wall_s,
             'ros_ms_per_step_overhead': 1e3 * (ros_wall_s - in_process_wall_s) / steps,
             'same_result': ros_result == json.loads(json.dumps(result)),
-            'controller_cpu': cpu,
+            'controller_cpu': cpu, 'thread_scheduling': THREAD_SCHEDULING,
             'load_average_1min': os.getloadavg()[0], 'cpus': os.cpu_count()}
 
 
@@ -97,6 +101,8 @@ def cli_bench_ros(args):
         print(f'    ROS / in-process = {figures["ros_over_in_process"]:.2f} (target <= 1.5); '
               f'{figures["ros_ms_per_step_overhead"]:.2f} ms per step over DDS; '
               f'same result.json: {figures["same_result"]}')
+    print(f'  (the nodes asked to schedule their threads by their roles in the loop: the '
+          f'launcher\'s --thread-scheduling {THREAD_SCHEDULING}, a no-op under SCHED_FIFO)')
     if runs[-1]['controller_cpu'] is not None:
         print(f'  (the controller on CPU {runs[-1]["controller_cpu"]}, the other nodes on '
               'the other CPUs)')

@@ -12,6 +12,9 @@ run: on a machine with fewer cores than nodes, a node woken by a message then wa
 for a free core instead of preempting the sim in the middle of its step's publishes.
 --controller-cpu gives the controller a CPU of its own (the other nodes share the
 rest): its window then runs as undisturbed as the one-process loop's does.
+--thread-scheduling loop_roles asks every node to schedule its threads by its role in
+the loop (its `thread_scheduling` parameter; snn_nav/ros/scheduling.py); by default
+they leave their scheduling as it is.
 """
 import argparse
 import contextlib
@@ -27,6 +30,7 @@ from sim_node.scenario import load_scenario
 from snn_nav import isolation
 from snn_nav.cli import add_session_arguments
 from snn_nav.experiments.session import session_phases
+from snn_nav.ros.scheduling import INHERIT, THREAD_SCHEDULINGS
 from snn_nav.wire.messages import controller_node_name
 
 NODE_MODULES = {
@@ -84,7 +88,8 @@ def stack_commands(args):
     """{node name: argv} of the whole stack for one session."""
     out = Path(args.out)
     schedule, learning = first_trial_settings(args.method, args.scenario, args.learn, args.test)
-    common = {'seed': args.seed, 'control_period_s': args.control_period_s}
+    scheduling = {'thread_scheduling': args.thread_scheduling}       # every node's
+    common = {**scheduling, 'seed': args.seed, 'control_period_s': args.control_period_s}
     config = {'config': str(Path(args.config).resolve())} if args.config else {}
     controller = controller_node_name(args.method)
     controller_params = {**common, **config, 'learning': learning,
@@ -103,10 +108,11 @@ def stack_commands(args):
             'recorder': 'recorder' if args.record else ''}),
     }
     if args.method != 'Q':
-        commands['reward'] = node_command('reward', {**config, 'method': args.method,
-                                                     'added_latency_s': args.reward_latency_s})
+        commands['reward'] = node_command('reward', {
+            **scheduling, **config, 'method': args.method,
+            'added_latency_s': args.reward_latency_s})
     if args.record:
-        commands['recorder'] = node_command('recorder', {}, ['--output', args.record])
+        commands['recorder'] = node_command('recorder', scheduling, ['--output', args.record])
     return commands
 
 
@@ -285,6 +291,10 @@ def build_parser():
     parser.add_argument('--controller-cpu', type=int, metavar='CPU',
                         help='pin the controller to CPU and the other nodes to the other '
                         'CPUs (default: no pinning)')
+    parser.add_argument('--thread-scheduling', choices=THREAD_SCHEDULINGS, default=INHERIT,
+                        help='every node\'s thread_scheduling parameter: loop_roles runs the '
+                        'threads that must not preempt the lockstep loop SCHED_BATCH (default: '
+                        'inherit, every thread as the launcher started it)')
     return parser
 
 

@@ -28,8 +28,8 @@ from std_msgs.msg import String
 from snn_nav.bags.schema import SchemaError, message_class
 from snn_nav.bags.writer import BagWriteError, BagWriter, offered_qos
 from snn_nav.ros.nodes.qos import LATCHED_QOS
-from snn_nav.ros.nodes.runtime import Param
-from snn_nav.ros.scheduling import Role, scheduled_as
+from snn_nav.ros.nodes.runtime import THREAD_SCHEDULING, Param
+from snn_nav.ros.scheduling import Role, check_thread_scheduling, schedule_threads, thread_ids
 from snn_nav.wire import messages as m
 from snn_nav.wire.message_time import MessageClock
 
@@ -42,6 +42,7 @@ PARAMETERS = (
           '(what a SIGKILL can lose)'),
     Param('discovery_period_s', 0.1, 'seconds between looks at the graph for new topics'),
     Param('queue_depth', 1000, 'messages a subscription buffers while the recorder is busy'),
+    THREAD_SCHEDULING,
 )
 
 
@@ -77,6 +78,8 @@ class RecorderNode(Node):
             self.declare_parameter(param.name, default, ParameterDescriptor(
                 description=param.description, read_only=True))
 
+        self.thread_scheduling = check_thread_scheduling(     # before the bag is opened
+            self.get_parameter('thread_scheduling').value)
         self.topics = list(self.get_parameter_or('topics').value or [])   # unset: all
         self.excluded = set(self.get_parameter('exclude_topics').value)
         self.queue_depth = self.get_parameter('queue_depth').value
@@ -188,14 +191,15 @@ def main(argv=None):
     stop = []
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda number, frame: stop.append(number))
-    with scheduled_as(Role.SIDE):         # every thread of it, the node's included
-        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    threads = thread_ids()
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     try:
         node = RecorderNode(parameter_overrides=overrides)
     except (BagWriteError, ValueError) as error:
         print(f'recorder_node: {error}', file=sys.stderr)
         rclpy.try_shutdown()
         return 1
+    schedule_threads(node.thread_scheduling, Role.SIDE, thread_ids() - threads)
     try:
         while rclpy.ok() and not stop and node.failure is None:
             rclpy.spin_once(node, timeout_sec=0.1)

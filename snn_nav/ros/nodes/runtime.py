@@ -1,10 +1,11 @@
 """What every node's process shares: typed parameters, --help, the spin loop, Ctrl-C.
 
 Parameters are declared from one table per node (name, default, description,
-whether it may change while running), so `--help` lists exactly what
-`--ros-args -p name:=value` or `--params-file FILE.yaml` can set.
-The loop is `EventsExecutor.spin_once` (its `spin()` hangs in these wheels).
-A node starts its middleware threads as its ROLE in the loop asks (`scheduling`).
+whether it may change while running) and the ones every node has (RUNTIME_PARAMETERS),
+so `--help` lists exactly what `--ros-args -p name:=value` or `--params-file FILE.yaml`
+can set. The loop is `EventsExecutor.spin_once` (its `spin()` hangs in these wheels).
+A node changes its threads' scheduling only when its `thread_scheduling` parameter
+asks, as its ROLE in the loop says (`scheduling`).
 """
 import argparse
 import sys
@@ -16,7 +17,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 
-from snn_nav.ros.scheduling import Role, scheduled_as
+from snn_nav.ros.scheduling import INHERIT, Role, schedule_threads, thread_ids
 
 SPIN_TIMEOUT_S = 0.1
 
@@ -26,6 +27,11 @@ class Param(NamedTuple):
     default: object
     description: str
     dynamic: bool = False
+
+
+THREAD_SCHEDULING = Param('thread_scheduling', INHERIT, 'inherit (threads as started) | '
+                          'loop_roles (SCHED_BATCH where the node\'s role in the loop says)')
+RUNTIME_PARAMETERS = (THREAD_SCHEDULING,)
 
 
 def declare(node, params):
@@ -40,14 +46,15 @@ def declare(node, params):
 
 
 class BaseNode(Node):
-    """A node with a PARAMETERS table (self.params) that may end itself (finished)."""
+    """A node with a PARAMETERS table (self.params, RUNTIME_PARAMETERS included) that
+    may end itself (finished)."""
     EXECUTABLE = ''
     PARAMETERS = ()
     ROLE = Role.LOOP
 
     def __init__(self, name):
         super().__init__(name)
-        self.params = declare(self, self.PARAMETERS)
+        self.params = declare(self, self.PARAMETERS + RUNTIME_PARAMETERS)
         self.finished = False
         self.exit_code = 0
         self.add_post_set_parameters_callback(self._sync_params)
@@ -80,12 +87,14 @@ def main(node_class, argv=None):
     argv = list(sys.argv if argv is None else argv)
     user_args = argv[1:argv.index('--ros-args')] if '--ros-args' in argv else argv[1:]
     _help_parser(node_class.EXECUTABLE, node_class.__doc__.strip().splitlines()[0],
-                 node_class.PARAMETERS).parse_args(user_args)
+                 node_class.PARAMETERS + RUNTIME_PARAMETERS).parse_args(user_args)
     node = None
     try:
-        with scheduled_as(node_class.ROLE):
-            rclpy.init(args=argv)
-            node = node_class()
+        threads = thread_ids()
+        rclpy.init(args=argv)
+        node = node_class()
+        schedule_threads(node.params['thread_scheduling'], node_class.ROLE,
+                         thread_ids() - threads)
         executor = EventsExecutor()
         executor.add_node(node)
         while rclpy.ok() and not node.finished:
