@@ -26,8 +26,9 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(ISOLATE) $(PY) -m pytest tests $(PYTEST_ARGS)
 
-# The engine benchmark against Brian2-cython. brian2 2.9.0 needs numpy < 2.3, so it
-# gets its own venv, used only by `snn-nav bench` (as a subprocess); all pinned here.
+# The engine benchmark against Brian2, cython and C++ standalone (needs g++). brian2 2.9.0
+# needs numpy < 2.3, so it gets its own venv, used only by `snn-nav bench` (as a
+# subprocess); all pinned here.
 BENCH_VENV := .venv-bench
 BENCH_STAMP := $(BENCH_VENV)/.installed
 BENCH_PINS := brian2==2.9.0 numpy==2.2.6 Cython==3.3.2 setuptools==79.0.1 sympy==1.14.0 \
