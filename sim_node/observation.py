@@ -18,7 +18,7 @@ TARGET_RANGE_PX = 800.0
 
 
 def target_region(bearing_rad):
-    """Sector of the target around the heading (SPEC 2): 1 ahead, 2 right, 3 behind, 4 left.
+    """Sector of the target around the heading (model.md section 2): 1 ahead, 2 right, 3 behind, 4 left.
 
     Sectors are 90 degrees wide, centred on those directions; a bearing exactly on a
     boundary (+-45, +-135 degrees) belongs to the side sector (2 or 4).

@@ -1,4 +1,4 @@
-"""Scenarios as data files: load, validate, and prove solvable (SPEC 1, 9).
+"""Scenarios as data files: load, validate, and prove solvable (model.md sections 1, 9).
 
 A scenario is asked for by one string everywhere (CLI, node parameter): its number
 ('1'), its name ('scenario1'), both read from the package with importlib.resources, or
@@ -23,7 +23,7 @@ from sim_node.arena import Arena
 SCHEDULES = ('random', 'alternate')
 METHOD_FAMILIES = ('snn', 'qlearning')
 PHASES = ('learning', 'testing')
-DEFAULT_ROBOT_RADIUS_PX = 10.0     # SPEC 1 Choice
+DEFAULT_ROBOT_RADIUS_PX = 10.0     # model.md section 1 Choice
 DEFAULT_TRIALS = {'snn': {'learning': 20, 'testing': 20},
                   'qlearning': {'learning': 2000, 'testing': 100}}
 GRID_CELL_PX = 5.0                 # solvability grid; fine enough for gaps of a few cells

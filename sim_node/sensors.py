@@ -1,4 +1,4 @@
-"""What the robot senses (SPEC 1, 2): five ultrasonic ray casts, the target's distance
+"""What the robot senses (model.md sections 1, 2): five ultrasonic ray casts, the target's distance
 and bearing, packed as the float32 SI Observation every controller reads.
 
 Choices: the ultrasonic sensors sit on the robot's rim, so a range is the free

@@ -1,4 +1,4 @@
-"""The simulated world of SPEC 1 and 7: a disc robot driving through one scenario.
+"""The simulated world of model.md sections 1 and 7: a disc robot driving through one scenario.
 
 One control step turns the heading by theta (degrees, > 0 turns RIGHT, clipped), then
 drives step_px straight. The motion is one swept-circle query in pymunk along the
@@ -13,10 +13,10 @@ from sim_node.arena import MOTION_FILTER
 from sim_node.scenario import SCHEDULES
 from sim_node.sensors import Sensors, wrap_angle_rad
 
-STEP_LIMIT = 400          # SPEC 1 Choice: control steps before a timeout
-STEP_PX = 15.0            # SPEC 7: 15 px/s for one 1 s control step
-MAX_STEER_DEG = 90.0      # SPEC 7 Choice: theta is clipped to +-90 degrees
-START_HEADING_SPREAD_DEG = 90.0   # SPEC 1: start heading within +-90 deg of the target
+STEP_LIMIT = 400          # model.md section 1 Choice: control steps before a timeout
+STEP_PX = 15.0            # model.md section 7: 15 px/s for one 1 s control step
+MAX_STEER_DEG = 90.0      # model.md section 7 Choice: theta is clipped to +-90 degrees
+START_HEADING_SPREAD_DEG = 90.0   # model.md section 1: start heading within +-90 deg of the target
 
 
 class Outcome(enum.StrEnum):

@@ -1,4 +1,4 @@
-"""One integer seed per session, split into independent streams (SPEC 9).
+"""One integer seed per session, split into independent streams (model.md section 9).
 
 Each consumer owns its stream (the world, the network, the policy), so one process
 and the ROS stack, where each node builds only its own, draw the same numbers.

@@ -1,4 +1,4 @@
-"""One session (SPEC 9): the result's shape, the protocol's bookkeeping, reproducible by seed."""
+"""One session (model.md section 9): the result's shape, the protocol's bookkeeping, reproducible by seed."""
 import json
 import math
 

@@ -55,7 +55,7 @@ def test_initial_weights_obey_dale_and_bounds(method):
 
 @pytest.mark.parametrize('method', ['S1', 'S4'])
 def test_every_synapse_gets_its_motors_reward_with_the_sign_of_its_path(method):
-    """SPEC 6 per synapse: r s_pre s_hidden (input-to-hidden), r s_hidden (hidden-to-motor)."""
+    """model.md section 6 per synapse: r s_pre s_hidden (input-to-hidden), r s_hidden (hidden-to-motor)."""
     layout = build_layout(snn_config(method).network)
     r = np.array([0.8, -1.7])
     per_group = np.append(route(*r, 'fine'), 0.0)

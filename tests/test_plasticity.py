@@ -1,4 +1,4 @@
-"""Florian's eligibility and the two RM-STDP rules against closed forms (SPEC 4)."""
+"""Florian's eligibility and the two RM-STDP rules against closed forms (model.md section 4)."""
 import math
 
 import numpy as np

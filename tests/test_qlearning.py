@@ -1,4 +1,4 @@
-"""Q-learning (SPEC 8): the reward, and the update against a hand-worked two-state example."""
+"""Q-learning (model.md section 8): the reward, and the update against a hand-worked two-state example."""
 import numpy as np
 import pytest
 

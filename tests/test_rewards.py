@@ -1,4 +1,4 @@
-"""SPEC 5 rewards by hand, and SPEC 6's routing table."""
+"""model.md section 5 rewards by hand, and model.md section 6's routing table."""
 import numpy as np
 import pytest
 
@@ -72,7 +72,7 @@ def test_terminal_outcomes():
         motor_rewards(near, 'crashed', M_RULE)
 
 
-# (path, input-to-hidden sign, hidden-to-motor sign): SPEC 6's table.
+# (path, input-to-hidden sign, hidden-to-motor sign): model.md section 6's table.
 SIGN_TABLE = [('I', 'I', +1, -1), ('I', 'E', -1, +1), ('E', 'I', -1, -1), ('E', 'E', +1, +1)]
 
 

@@ -1,4 +1,4 @@
-"""Sensor readings against hand-computed geometry (SPEC 1, 2)."""
+"""Sensor readings against hand-computed geometry (model.md sections 1, 2)."""
 import math
 
 import numpy as np

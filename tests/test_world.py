@@ -1,4 +1,4 @@
-"""Robot motion, outcomes, start poses and determinism (SPEC 1, 7, 9)."""
+"""Robot motion, outcomes, start poses and determinism (model.md sections 1, 7, 9)."""
 import math
 
 import numpy as np

@@ -1,4 +1,4 @@
-"""Tabular Q-learning, the paper's baseline (SPEC 8), behind the agents' protocol.
+"""Tabular Q-learning, the paper's baseline (model.md section 8), behind the agents' protocol.
 
 The state is the same discretisation the SNN encodes (`encoding.state_index`); the
 three actions are the paper's: forward, turn left 30 degrees, turn right 30 degrees
@@ -24,16 +24,16 @@ ACTIONS_DEG = (0.0, -30.0, 30.0)     # theta of each action (> 0 turns right)
 
 @dataclass(frozen=True)
 class QLearningConfig:
-    """Q-learning's parameters; its rewards use SPEC 5's distances and end rewards."""
+    """Q-learning's parameters; its rewards use model.md section 5's distances and end rewards."""
     # Tuned on seed 1000, scenario 2 over alpha {0.1, 0.3} x discount {0.9, 0.99}
-    # (SPEC 8's 0.1 / 0.9: 25% testing SR; 0.3 / 0.99: 82%; README "Results").
-    alpha: float = 0.3            # learning rate (SPEC 8 Choice, tuned)
-    discount: float = 0.99        # discount factor (SPEC 8 Choice, tuned)
+    # (model.md section 8's 0.1 / 0.9: 25% testing SR; 0.3 / 0.99: 82%; README "Results").
+    alpha: float = 0.3            # learning rate (model.md section 8 Choice, tuned)
+    discount: float = 0.99        # discount factor (model.md section 8 Choice, tuned)
     epsilon: float = 0.3          # exploration while learning (paper V-C, fixed)
-    d_safe_px: float = RewardConfig.d_safe_px       # obstacle penalty range (SPEC 5, fixed)
-    d_tar_px: float = RewardConfig.d_tar_px         # target bonus range (SPEC 5, fixed)
-    r_collision: float = RewardConfig.r_collision   # R_col (SPEC 5, fixed)
-    r_arrival: float = RewardConfig.r_arrival       # R_arr (SPEC 5, fixed)
+    d_safe_px: float = RewardConfig.d_safe_px       # obstacle penalty range (model.md section 5, fixed)
+    d_tar_px: float = RewardConfig.d_tar_px         # target bonus range (model.md section 5, fixed)
+    r_collision: float = RewardConfig.r_collision   # R_col (model.md section 5, fixed)
+    r_arrival: float = RewardConfig.r_arrival       # R_arr (model.md section 5, fixed)
 
     def __post_init__(self):
         for name in ('alpha', 'discount', 'epsilon'):
@@ -43,7 +43,7 @@ class QLearningConfig:
 
 
 def q_reward(obs, outcome, cfg):
-    """SPEC 8's scalar reward for the state `obs` reached with `outcome`.
+    """model.md section 8's scalar reward for the state `obs` reached with `outcome`.
 
     R_col / R_arr end a trial; a timeout ends it with 0; otherwise -(d_safe - d)/d_safe
     for the nearest obstacle within d_safe plus (d_tar - d_t)/d_tar within d_tar.

@@ -12,7 +12,7 @@ from pathlib import Path
 from sim_node.scenario import load_scenario
 from snn_nav.experiments import stats, sweep
 
-# SPEC 9's table: (SR-learning %, SR-testing %, N_mv) per method and scenario number.
+# model.md section 9's table: (SR-learning %, SR-testing %, N_mv) per method and scenario number.
 PAPER = {
     ('Q', 1): (4.05, 10, 62), ('Q', 2): (4.05, 0, 75), ('Q', 3): (2.05, 0, 72),
     ('S1', 1): (45, 70, 50), ('S1', 2): (75, 45, 67), ('S1', 3): (20, 75, 61),

@@ -1,4 +1,4 @@
-"""One learning + testing session (SPEC 9): the one place the protocol is written.
+"""One learning + testing session (model.md section 9): the one place the protocol is written.
 
 Per trial: the world starts a trial, then each control step the agent gets the
 observation and the reward computed from it, answers with a steering angle, and the
@@ -35,7 +35,7 @@ class Learner(NamedTuple):
 def movement_threshold_deg(cfg):
     """|theta| above which a step is a steering movement (N_mv), for a method config.
 
-    Every Q-learning turn action counts (SPEC 8), as does any SNN step above 1 deg;
+    Every Q-learning turn action counts (model.md section 8), as does any SNN step above 1 deg;
     an SNN config may set its own (`steering.movement_threshold_deg`).
     """
     if isinstance(cfg, qlearning.QLearningConfig):
@@ -85,7 +85,7 @@ def trial_record(outcome, steps, steering_moves, path):
 def session_phases(scenario, method, n_learn=None, n_test=None):
     """[(phase, trial count, start schedule, learning)] of a session, in order.
 
-    None counts mean the paper's (SPEC 9); the ROS conductor plays the same list.
+    None counts mean the paper's (model.md section 9); the ROS conductor plays the same list.
     """
     paper_learn, paper_test = scenario.trial_counts(method)
     phases = [('learning', paper_learn if n_learn is None else n_learn,

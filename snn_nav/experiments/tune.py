@@ -1,6 +1,6 @@
 """`snn-nav tune`: an Optuna search over the parameters the paper leaves open.
 
-Only SPEC's Choices are searched (gamma of the method's rule, LIF constants, the
+Only model.md's Choices are searched (gamma of the method's rule, LIF constants, the
 eligibility time constant, the SNN window, the steering gain; alpha and the discount for
 Q-learning); what the paper fixes (k, A+/A-, tau+/-, weight bounds, epsilon) never moves.
 Each trial runs one session per tuning seed (from 1000 up, disjoint from the reported
@@ -40,7 +40,7 @@ class TuneError(RuntimeError):
 
 @dataclass(frozen=True)
 class OpenParameter:
-    """One searched SPEC Choice: its dotted config path and its range."""
+    """One searched Choice (model.md): its dotted config path and its range."""
     path: str
     low: float
     high: float
@@ -52,7 +52,7 @@ class OpenParameter:
                                    step=self.step)
 
 
-# Around SPEC 4's feasibility value 2e-5 (5x larger collapsed); A's scaled by 2.5 mV.
+# Around model.md section 4's feasibility value 2e-5 (5x larger collapsed); A's scaled by 2.5 mV.
 GAMMA = {'multiplicative': OpenParameter('plasticity.gamma_multiplicative', 2e-6, 1e-4, log=True),
          'additive': OpenParameter('plasticity.gamma_additive', 5e-6, 2.5e-4, log=True)}
 SNN_SPACE = (

@@ -1,9 +1,9 @@
 """The SNN controller behind the agents' protocol (docs/contracts.md).
 
-One control step: encode the observation as the seven groups' Poisson rates (SPEC 2),
+One control step: encode the observation as the seven groups' Poisson rates (model.md section 2),
 run one SNN window with the weights held constant, steer from the motor neurons'
-rates over the window (SPEC 7), and, while learning, update the weights at the window's
-end with the reward computed from the same observation (SPEC 5 Choice). The terminal
+rates over the window (model.md section 7), and, while learning, update the weights at the window's
+end with the reward computed from the same observation (model.md section 5 Choice). The terminal
 reward (end_trial) acts on the eligibility left at the end of the last window: its
 integral from then on without further spikes, tau_z * z.
 
@@ -94,7 +94,7 @@ class SNNAgent:
 
     # -- the agents' protocol ---------------------------------------------------------
     def begin_trial(self):
-        """Reset the network state (v, refractory, P+, P-, z); weights persist (SPEC 4)."""
+        """Reset the network state (v, refractory, P+, P-, z); weights persist (model.md section 4)."""
         self._require_no_pending('begin_trial')
         self._rest_state()
 
@@ -213,7 +213,7 @@ class SNNAgent:
                                    state['z_ho'], self.traces, self._workspaces[1]))
 
     def steering_deg(self, motor_rates_hz):
-        """theta = gain * (f_left - f_right), clipped (SPEC 7)."""
+        """theta = gain * (f_left - f_right), clipped (model.md section 7)."""
         steering = self.cfg.steering
         theta = float(steering.gain_deg_per_hz * (motor_rates_hz[0] - motor_rates_hz[1]))
         return min(max(theta, -steering.max_theta_deg), steering.max_theta_deg)

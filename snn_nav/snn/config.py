@@ -1,9 +1,9 @@
-"""Every parameter of the SNN methods in one typed config (SPEC 2-7), with YAML in and out.
+"""Every parameter of the SNN methods in one typed config (model.md sections 2-7), with YAML in and out.
 
 A config is a tree of frozen dataclasses. The presets S1-S4 (the paper's Table II) are
 data, `snn_nav/snn/presets/S*.yaml`, each a set of overrides of the defaults below; a user's
 YAML (`snn-nav run --config`) overrides a preset the same way. Each open parameter
-(a SPEC **Choice**) carries its default and a one-line reason; the paper's fixed values
+(a **Choice** of docs/model.md) carries its default and a one-line reason; the paper's fixed values
 say where they come from.
 """
 import dataclasses
@@ -39,15 +39,15 @@ def _positive(obj, names):
 
 @dataclass(frozen=True)
 class NetworkConfig:
-    """Layers, Dale signs and weight bounds (SPEC 3, Table I)."""
+    """Layers, Dale signs and weight bounds (model.md section 3, Table I)."""
     hidden: str = 'proposed'            # 'reference' (210 E) or 'proposed' (104 E + 104 I)
-    frequency_table: str = 'proposed'   # SPEC 2 encoding table, 'reference' or 'proposed'
+    frequency_table: str = 'proposed'   # model.md section 2 encoding table, 'reference' or 'proposed'
     n_input_e_per_group: int = 15       # paper V-A
     n_input_i_per_group: int = 15       # paper V-A
     w_max_mv: float = 5.0               # Table I: excitatory bound, |w| <= 5 mV
     w_min_mv: float = -5.0              # Table I: inhibitory bound
     reduced_bound_mv: float = 2.5       # Table I: the proposed network's other half
-    # Which input-to-hidden synapses get reduced_bound_mv (SPEC 3 Choice): 'onto_hidden_I'
+    # Which input-to-hidden synapses get reduced_bound_mv (model.md section 3 Choice): 'onto_hidden_I'
     # (default: the half onto hidden inhibitory neurons), 'onto_hidden_E', 'none'.
     reduced_bound_synapses: str = 'onto_hidden_I'
 
@@ -63,7 +63,7 @@ class NetworkConfig:
 
 @dataclass(frozen=True)
 class NeuronConfig:
-    """Leaky integrate-and-fire parameters (eq. 1; all SPEC 3 Choices)."""
+    """Leaky integrate-and-fire parameters (eq. 1; all model.md section 3 Choices)."""
     tau_m_ms: float = 20.0       # the textbook cortical membrane time constant
     v_rest_mv: float = -65.0     # a typical resting potential
     v_th_mv: float = -50.0       # 15 mV above rest: three strong (5 mV) inputs fire a neuron
@@ -81,7 +81,7 @@ class NeuronConfig:
 
 @dataclass(frozen=True)
 class SimulationConfig:
-    """Time discretisation (SPEC 3, 7 Choices)."""
+    """Time discretisation (model.md sections 3, 7 Choices)."""
     dt_ms: float = 1.0           # 1 ms resolves the 20 ms STDP window and 100 Hz inputs
     window_ms: float = 500.0     # SNN time per control step: enough spikes for a rate, fast
 
@@ -98,19 +98,19 @@ class SimulationConfig:
 
 @dataclass(frozen=True)
 class PlasticityConfig:
-    """Florian's traces and the two reward-modulated rules (SPEC 4, Table I)."""
+    """Florian's traces and the two reward-modulated rules (model.md section 4, Table I)."""
     rule: str = 'multiplicative'       # 'additive' (A-RM-STDP, eq. 3) or 'multiplicative' (eq. 8)
     a_plus_mv: float = 1.0             # Table I
     a_minus_mv: float = -1.0           # Table I
     tau_plus_ms: float = 20.0          # Table I
     tau_minus_ms: float = 20.0         # Table I
-    tau_z_ms: float = 25.0             # Florian's eligibility time constant (SPEC 4 Choice)
-    # SPEC 4's 2e-5 moves the median weight 0.13% per |r| = 1 step here too (its
+    tau_z_ms: float = 25.0             # Florian's eligibility time constant (model.md section 4 Choice)
+    # model.md section 4's 2e-5 moves the median weight 0.13% per |r| = 1 step here too (its
     # calibration), but drove one motor to its bound and the robot into endless circles.
     # Tuned (S4, seeds 1000-1003, scenarios 1-3, README "Results"): 2e-6..4e-6 learn best.
     gamma_multiplicative: float = 3e-6
     # Tuned like gamma_M (S3, seeds 1000-1002, scenarios 1 and 3): 1.25e-5..2.5e-5 learn
-    # best; 5e-5 (gamma_M x 2.5 mV at SPEC's gamma_M) sends the robot into circles.
+    # best; 5e-5 (gamma_M x 2.5 mV at model.md section 4's starting gamma_M) sends the robot into circles.
     gamma_additive: float = 2.5e-5
 
     def __post_init__(self):
@@ -129,14 +129,14 @@ class PlasticityConfig:
 
 @dataclass(frozen=True)
 class RewardConfig:
-    """SPEC 5 rewards and SPEC 6 routing."""
+    """model.md section 5 rewards and section 6 routing."""
     r_collision: float = -2.0    # R_col (paper III-B)
     r_arrival: float = 2.0       # R_arr (paper III-B)
     d_safe_px: float = 100.0     # paper III-B
     k: float = 1.3               # eq. 9 offset: 0.3 for A-RM-STDP, 1.3 for M-RM-STDP (presets)
     d_tar_px: float = 200.0      # paper III-B
     r3_offset: float = 1.0       # eq. 10's constant
-    routing: str = 'fine'        # 'fine' (SPEC 6 signs) or 'global' (the paper's poor ablation)
+    routing: str = 'fine'        # 'fine' (model.md section 6 signs) or 'global' (the paper's poor ablation)
 
     def __post_init__(self):
         one_of(self.routing, ('fine', 'global'), 'RewardConfig.routing')
@@ -145,9 +145,9 @@ class RewardConfig:
 
 @dataclass(frozen=True)
 class SteeringConfig:
-    """Motor rates -> steering angle (SPEC 7)."""
+    """Motor rates -> steering angle (model.md section 7)."""
     gain_deg_per_hz: float = 1.0     # the paper's theta = freq_l - freq_r, one degree per Hz
-    max_theta_deg: float = 90.0      # SPEC 7 clip
+    max_theta_deg: float = 90.0      # model.md section 7 clip
     movement_threshold_deg: float = 1.0   # N_mv counts steps with |theta| above this
 
     def __post_init__(self):

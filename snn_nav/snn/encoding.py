@@ -1,4 +1,4 @@
-"""Readings -> intervals -> group frequencies (SPEC 2), in one place.
+"""Readings -> intervals -> group frequencies (model.md section 2), in one place.
 
 The interval indices are also the discretised state of the Q-learning baseline
 (3^5 x 4 x 4 = 3,888 states).

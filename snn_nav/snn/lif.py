@@ -1,4 +1,4 @@
-"""Leaky integrate-and-fire neurons with delta synapses (eq. 1, SPEC 3), written once.
+"""Leaky integrate-and-fire neurons with delta synapses (eq. 1, model.md section 3), written once.
 
 One step of dt for a layer: a neuron out of its refractory period decays exactly
 towards v_rest (v_rest + (v - v_rest) exp(-dt / tau_m), the solution of eq. 1 without

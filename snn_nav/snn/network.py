@@ -1,4 +1,4 @@
-"""The feed-forward network's structure: layers, Dale signs, synapse groups and bounds (SPEC 3).
+"""The feed-forward network's structure: layers, Dale signs, synapse groups and bounds (model.md section 3).
 
 Neuron order, fixed everywhere (spike counts, saved weights):
 - input: 7 groups in reading order (5 ultrasonic right to left, distance, angle), each
@@ -6,7 +6,7 @@ Neuron order, fixed everywhere (spike counts, saved weights):
 - hidden: the left motor's half, then the right's; each half E then I (reference: 105 E;
   proposed: 52 E + 52 I);
 - motor: left, right.
-Weights are stored as magnitudes m >= 0 with fixed signs s (w = s * m, SPEC 4), as dense
+Weights are stored as magnitudes m >= 0 with fixed signs s (w = s * m, model.md section 4), as dense
 matrices [pre, post]. A hidden neuron connects only to its half's motor: the other
 entry of the hidden-to-motor matrix has bound 0 (so it stays 0 under clipping) and no
 reward group.
@@ -45,7 +45,7 @@ class Layout:
 
 
 def build_layout(network_cfg):
-    """The Layout of `network_cfg` (SPEC 3, Table I)."""
+    """The Layout of `network_cfg` (model.md section 3, Table I)."""
     per_group = np.r_[np.ones(network_cfg.n_input_e_per_group),
                       -np.ones(network_cfg.n_input_i_per_group)]
     sign_input = np.tile(per_group, N_INPUT_GROUPS)

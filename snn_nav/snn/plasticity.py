@@ -1,4 +1,4 @@
-"""Florian's traces P+, P-, the eligibility z and the two reward-modulated rules (SPEC 4).
+"""Florian's traces P+, P-, the eligibility z and the two reward-modulated rules (model.md section 4).
 
 For a synapse j -> i: P+_j jumps by A+ at each spike of j, P-_i by A- at each spike of
 i, both decaying with tau+ / tau-; z_ij jumps by P+_j at each spike of i and by P-_i at
@@ -8,7 +8,7 @@ presynaptic spikes: a pre spike that causes a post spike in the same step (the l
 have no delay) counts as pre-before-post, dt = 0 on the potentiation side.
 
 The reward is constant over a window, so only the integral of z over it matters
-(SPEC 4's note). Between events z decays exactly, so over a window [t0, t1] with jumps
+(model.md section 4.4). Between events z decays exactly, so over a window [t0, t1] with jumps
 J_k at times t_k:
     z(t1) = z(t0) exp(-(t1 - t0) / tau_z) + sum_k J_k exp(-(t1 - t_k) / tau_z)
     integral of z = tau_z * (z(t0) + sum_k J_k - z(t1))
@@ -249,7 +249,7 @@ def _exp_small(x):
 
 def group_runs(group):
     """Each row's runs of consecutive synapses in one reward group, as CSR over rows:
-    (ptr, start, stop, group). The groups are blocks of the [pre, post] matrix (SPEC 6),
+    (ptr, start, stop, group). The groups are blocks of the [pre, post] matrix (model.md section 6),
     so a row has a handful of runs and the rule's rate is constant over each."""
     group = np.asarray(group)
     ptr, starts, stops, groups = [0], [], [], []

@@ -1,4 +1,4 @@
-"""The rewards of SPEC 5 and their fine-grained routing to synapse groups (SPEC 6).
+"""The rewards of model.md section 5 and their fine-grained routing to synapse groups (model.md section 6).
 
 `motor_rewards` says what each motor neuron's synapses should get ("obstacle on the
 right: speed up the right motor"); `route` turns that into one value per synapse group,
@@ -10,7 +10,7 @@ import numpy as np
 MOTORS = ('left', 'right')
 # Per motor: the synapse groups on its paths, with the sign of each one's effect on it.
 # An input-to-hidden synapse acts through its hidden neuron: s_pre * s_hidden; a
-# hidden-to-motor synapse acts directly: s_hidden (SPEC 6, s = +1 E, -1 I).
+# hidden-to-motor synapse acts directly: s_hidden (model.md section 6, s = +1 E, -1 I).
 PATH_SIGNS = {
     'inE_hidE': +1.0,
     'inE_hidI': -1.0,
@@ -40,7 +40,7 @@ def outcome_value(outcome):
 
 
 def obstacle_side(ranges_px):
-    """'right' or 'left': the side of the nearest reading (SPEC 5 Choice).
+    """'right' or 'left': the side of the nearest reading (model.md section 5 Choice).
 
     The front beam counts for the side whose diagonal reads closer; a tie goes right.
     """
@@ -53,7 +53,7 @@ def obstacle_side(ranges_px):
 
 
 def motor_rewards(obs, outcome, reward_cfg):
-    """(r_left, r_right): SPEC 5's reward for each motor's synapses at this step.
+    """(r_left, r_right): model.md section 5's reward for each motor's synapses at this step.
 
     Collision and arrival give R_col / R_arr to both motors; a timeout gives nothing
     (it ends the trial with no terminal reward). Otherwise r1/r2 for an obstacle within
@@ -89,7 +89,7 @@ def motor_rewards(obs, outcome, reward_cfg):
 
 
 def route(r_left, r_right, routing='fine'):
-    """One reward per synapse group (in GROUP_NAMES order), SPEC 6.
+    """One reward per synapse group (in GROUP_NAMES order), model.md section 6.
 
     'fine': each group gets its motor's reward times the sign of its path's effect on
     that motor. 'global' (the ablation): every group of a motor gets its reward unsigned.

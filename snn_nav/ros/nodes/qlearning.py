@@ -1,7 +1,7 @@
 """qlearning_node: the tabular Q-learning baseline on the same topics as the SNN.
 
 The same loop as snn_controller_node (one /cmd_vel per running stamp, learning per
-trial, checkpoints); its reward is its own scalar (SPEC 8, `qlearning.q_reward`),
+trial, checkpoints); its reward is its own scalar (model.md section 8, `qlearning.q_reward`),
 computed here from the step's observation and outcome, so it needs no /reward.
 """
 import sys

@@ -1,4 +1,4 @@
-"""reward_node: SPEC 5 rewards routed per SPEC 6, one /reward message per step.
+"""reward_node: model.md section 5 rewards routed per section 6, one /reward message per step.
 
 For each step (the three sensor messages and /trial/outcome, matched by stamp; copies
 republished for late joiners are ignored) it publishes the 12 group rewards of
