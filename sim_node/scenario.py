@@ -103,11 +103,11 @@ class Scenario:
     trials: dict
     robot_radius_px: float = DEFAULT_ROBOT_RADIUS_PX
 
-    def trial_counts(self, method):
-        """(learning, testing) trial counts for a method: 'Q' or an SNN 'S1'..'S4'."""
-        if method not in ('Q', 'S1', 'S2', 'S3', 'S4'):
-            raise ValueError(f"method must be 'Q' or 'S1'..'S4', got {method!r}")
-        counts = self.trials['qlearning' if method == 'Q' else 'snn']
+    def trial_counts(self, family):
+        """(learning, testing) trial counts of a family of methods: 'snn' or 'qlearning'."""
+        if family not in METHOD_FAMILIES:
+            raise ValueError(f'family must be one of {METHOD_FAMILIES}, got {family!r}')
+        counts = self.trials[family]
         return counts['learning'], counts['testing']
 
     def arena(self):

@@ -43,8 +43,20 @@ def add_session_arguments(parser, out_default):
 def _add_run(sub):
     run = sub.add_parser('run', help='one learning + testing session in one process')
     add_session_arguments(run, 'runs/latest')
-    run.add_argument('--no-figures', action='store_true', help='write result.json only')
+    run.add_argument('--no-figures', action='store_true',
+                     help='write result.json, agent.npz and probe.json only')
     run.set_defaults(handler=_handler('snn_nav.experiments.session:cli_run'))
+
+
+def _add_probe(sub):
+    probe = sub.add_parser('probe', help='a trained agent\'s reflexes: theta for fixed inputs')
+    probe.add_argument('agent', help='an agent.npz (snn-nav run, the controller\'s checkpoint)')
+    probe.add_argument('--windows', type=int, default=30,
+                       help='windows (control steps) per pattern, plasticity off')
+    probe.add_argument('--seed', type=int, default=0, help='the probe\'s own Poisson stream')
+    probe.add_argument('--json', help='write the probe to this JSON file')
+    probe.add_argument('--out', help='write the reflex map to this PNG file')
+    probe.set_defaults(handler=_handler('snn_nav.experiments.probe:cli_probe'))
 
 
 def _add_reproduce(sub):
@@ -57,7 +69,9 @@ def _add_reproduce(sub):
     rep.add_argument('--out', default='runs/reproduce')
     rep.add_argument('--quick', action='store_true', help='smoke size, for tests')
     rep.add_argument('--figures', action='store_true', help='per-run figures too')
-    rep.add_argument('--ablation', choices=('routing', 'k'), help='run an ablation instead')
+    rep.add_argument('--ablation', choices=('routing', 'k', 'goal_seeking'),
+                     help='run an ablation instead (goal_seeking: S4x with each of its '
+                          'departures from the paper undone, one at a time, and S4)')
     rep.add_argument('--scheduler', help='Dask scheduler address (default: local process pool)')
     rep.set_defaults(handler=_handler('snn_nav.experiments.reproduce:cli_reproduce'))
 
@@ -118,7 +132,7 @@ def build_parser():
         description='Spiking neural network collision avoidance with reward-modulated STDP.')
     parser.add_argument('--version', action='version', version=f'snn-nav {__version__}')
     sub = parser.add_subparsers(dest='command', metavar='COMMAND')
-    for add in (_add_scenario, _add_run, _add_reproduce, _add_tune, _add_bench,
+    for add in (_add_scenario, _add_run, _add_probe, _add_reproduce, _add_tune, _add_bench,
                 _add_analyze, _add_replay):
         add(sub)
     return parser

@@ -22,6 +22,37 @@ def test_presets_are_table_two(method, hidden, table, rule, k):
     assert cfg.plasticity.gamma == expected_gamma
 
 
+EXTENSIONS = {'network.ultrasonic_code': ('clearance', 'proximity'),
+              'network.target_code': ('region_rate', 'bearing_pair'),
+              'reward.side_rule': ('nearest_reading', 'nearest_interval'),
+              'reward.target_reward': ('one_sided', 'push_pull'),
+              'reward.target_reward_range': ('within_d_tar', 'everywhere'),
+              'plasticity.reward_baseline_tau_steps': (0.0, 300.0)}
+
+
+def field(cfg, path):
+    section, name = path.split('.')
+    return getattr(getattr(cfg, section), name)
+
+
+@pytest.mark.parametrize('method', ['S1', 'S2', 'S3', 'S4'])
+def test_the_papers_presets_keep_the_papers_model_in_every_extension_field(method):
+    cfg = snn_config(method)
+    assert {path: field(cfg, path) for path in EXTENSIONS} == \
+        {path: values[0] for path, values in EXTENSIONS.items()}
+
+
+@pytest.mark.parametrize('method, base', [('S3x', 'S3'), ('S4x', 'S4')])
+def test_an_extended_preset_is_its_paper_preset_with_the_goal_seeking_fields(method, base):
+    cfg, paper = snn_config(method), snn_config(base)
+    assert cfg.method == method
+    assert {path: field(cfg, path) for path in EXTENSIONS} == \
+        {path: values[1] for path, values in EXTENSIONS.items()}
+    rest = {path: values[0] for path, values in EXTENSIONS.items()}
+    assert snn_config(method, rest) == snn_config(base, {'method': method})
+    assert paper.neuron == cfg.neuron and paper.plasticity.rule == cfg.plasticity.rule
+
+
 def test_nested_and_dotted_overrides_and_yaml_round_trip(tmp_path):
     cfg = snn_config('S4', {'neuron': {'tau_m_ms': 10}, 'simulation.window_ms': 250})
     assert cfg.neuron.tau_m_ms == 10.0 and isinstance(cfg.neuron.tau_m_ms, float)
@@ -41,6 +72,9 @@ def test_nested_and_dotted_overrides_and_yaml_round_trip(tmp_path):
     ({'neuron.v_th_mv': -70.0}, 'v_th_mv'),
     ({'neuron': 3}, 'S4.neuron: expected a mapping'),
     ({'neuron.tau_m_ms.fast': 3}, 'S4.neuron.tau_m_ms: is a value, not a section'),
+    ({'network.target_code': 'compass'}, 'NetworkConfig.target_code: must be one of'),
+    ({'reward.side_rule': 'left'}, 'RewardConfig.side_rule: must be one of'),
+    ({'plasticity.reward_baseline_tau_steps': 0.5}, 'must be 0 \\(off\\) or >= 1'),
 ])
 def test_bad_overrides_are_named(overrides, message):
     with pytest.raises(ConfigError, match=message):
@@ -50,7 +84,7 @@ def test_bad_overrides_are_named(overrides, message):
 def test_unknown_method_and_unreadable_file_are_named(tmp_path):
     with pytest.raises(ConfigError, match="method: must be one of .*, got 'S5'"):
         method_config('S5')
-    with pytest.raises(ConfigError, match="method: must be one of .*'S4'\\), got 'Q'"):
+    with pytest.raises(ConfigError, match="method: must be one of .*'S4x'\\), got 'Q'"):
         snn_config('Q')          # an SNN preset only
     bad = tmp_path / 'bad.yaml'
     bad.write_text('- a list\n')

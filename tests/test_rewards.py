@@ -41,6 +41,43 @@ def test_front_obstacle_counts_for_the_side_with_the_closer_diagonal():
     assert obstacle_side(np.array([300.0, 120.0, 50.0, 120.0, 300.0])) == 'right'
 
 
+@pytest.mark.parametrize('ranges_px, nearest_reading, nearest_interval', [
+    # The left beam is nearer by px, in the same interval: the network sees both sides
+    # alike, so the interval rule compares the diagonals, then goes right.
+    ([60.0, 300.0, 300.0, 300.0, 50.0], 'left', 'right'),
+    ([60.0, 300.0, 300.0, 150.0, 50.0], 'left', 'left'),
+    # The front beam is nearest: by px its closer diagonal decides; by interval the
+    # nearer side does, the front beam on neither.
+    ([300.0, 300.0, 40.0, 250.0, 90.0], 'left', 'left'),
+    ([150.0, 250.0, 40.0, 220.0, 300.0], 'left', 'right'),
+    ([300.0, 300.0, 40.0, 300.0, 300.0], 'right', 'right'),
+])
+def test_the_interval_side_rule_decides_by_what_the_network_sees(ranges_px, nearest_reading,
+                                                                 nearest_interval):
+    ranges = np.array(ranges_px)
+    assert obstacle_side(ranges, 'nearest_reading') == nearest_reading
+    assert obstacle_side(ranges, 'nearest_interval') == nearest_interval
+
+
+@pytest.mark.parametrize('bearing_rad, motor', [(-np.pi / 2, 0), (np.pi / 2, 1)])
+def test_push_pull_r3_also_slows_the_other_motor(bearing_rad, motor):
+    cfg = RewardConfig(k=1.3, target_reward='push_pull')
+    rewards = motor_rewards(obs(distance_m=1.0, bearing_rad=bearing_rad), 'running', cfg)
+    assert rewards[motor] == pytest.approx(1.5, abs=1e-6)
+    assert rewards[1 - motor] == pytest.approx(-1.5, abs=1e-6)
+
+
+def test_r3_everywhere_is_its_offset_beyond_d_tar():
+    """Target 500 px away on the right: no r3 in the paper's range; r3_offset beyond it."""
+    far_right = obs(distance_m=5.0, bearing_rad=-np.pi / 2)
+    assert motor_rewards(far_right, 'running', M_RULE) == (0.0, 0.0)
+    cfg = RewardConfig(k=1.3, target_reward_range='everywhere')
+    assert motor_rewards(far_right, 'running', cfg) == (1.0, 0.0)
+    near_right = obs(distance_m=1.0, bearing_rad=-np.pi / 2)      # within d_tar: as before
+    assert motor_rewards(near_right, 'running', cfg) == motor_rewards(near_right, 'running',
+                                                                      M_RULE)
+
+
 @pytest.mark.parametrize('bearing_rad, motor', [(-np.pi / 2, 0), (np.pi / 2, 1)])
 def test_target_to_one_side_rewards_the_motor_that_turns_towards_it(bearing_rad, motor):
     """Target 100 px away: r3 = (200 - 100)/200 + 1 = 1.5; region 2 (right) -> left motor."""

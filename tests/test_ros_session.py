@@ -46,12 +46,13 @@ def assert_same_agents(path_a, path_b):
 
 
 @pytest.mark.parametrize('method,extra', [('Q', ()), ('S1', ()), ('S2', ()), ('S3', ()),
-                                          ('S4', ()), ('S4', ('--reward-latency-s', '0.6'))],
-                         ids=['Q', 'S1', 'S2', 'S3', 'S4', 'S4-slow-reward'])
+                                          ('S4', ()), ('S4x', ()),
+                                          ('S4', ('--reward-latency-s', '0.6'))],
+                         ids=['Q', 'S1', 'S2', 'S3', 'S4', 'S4x', 'S4-slow-reward'])
 def test_ros_session_follows_the_in_process_trajectory(ros_domain, spawn, tmp_path, method,
                                                        extra):
     learn, test = (3, 1) if method == 'Q' else (1, 0) if extra else (1, 1)
-    step_limit = SLOW_STEP_LIMIT if extra else STEP_LIMIT if method in ('Q', 'S4') \
+    step_limit = SLOW_STEP_LIMIT if extra else STEP_LIMIT if method in ('Q', 'S4', 'S4x') \
         else SHORT_STEP_LIMIT
     out = tmp_path / 'ros'
     argv = launcher(method, out, *extra, learn=learn, test=test, step_limit=step_limit)

@@ -12,8 +12,8 @@ from scenario_files import make_scenario, scenario_data, write_scenario
 SHIPPED_FILE = resources.files('sim_node') / 'scenarios' / 'scenario1.yaml'
 
 
-def test_three_scenarios_are_shipped():
-    assert shipped_scenarios() == ['scenario1', 'scenario2', 'scenario3']
+def test_the_papers_three_scenarios_and_a_fourth_are_shipped():
+    assert shipped_scenarios() == ['scenario1', 'scenario2', 'scenario3', 'scenario4']
 
 
 @pytest.mark.parametrize('spec', ['1', 'scenario1', str(SHIPPED_FILE)])
@@ -27,13 +27,14 @@ def test_number_name_and_path_give_the_same_scenario(spec):
 
 
 @pytest.mark.parametrize('spec,schedule,snn,circles', [
-    ('1', 'random', (20, 30), 2), ('2', 'alternate', (20, 20), 2), ('3', 'random', (20, 20), 1)])
+    ('1', 'random', (20, 30), 2), ('2', 'alternate', (20, 20), 2), ('3', 'random', (20, 20), 1),
+    ('4', 'random', (20, 20), 2)])
 def test_shipped_scenarios_follow_spec_9(spec, schedule, snn, circles):
     scenario = load_scenario(spec)
     assert (scenario.width_px, scenario.height_px) == (800.0, 600.0)
     assert scenario.learning_schedule == schedule
-    assert scenario.trial_counts('S4') == snn
-    assert scenario.trial_counts('Q') == (2000, 100)
+    assert scenario.trial_counts('snn') == snn
+    assert scenario.trial_counts('qlearning') == (2000, 100)
     assert len(scenario.start_circles) == circles
     assert scenario.target.size_px == (30.0, 30.0)
     assert scenario.robot_radius_px == 10.0
@@ -47,7 +48,7 @@ def test_the_layouts_of_spec_9():
     assert circle.x_px > 600 and circle.y_px < 150
 
 
-@pytest.mark.parametrize('spec', ['1', '2', '3'])
+@pytest.mark.parametrize('spec', ['1', '2', '3', '4'])
 def test_shipped_scenarios_are_solvable_even_for_a_robot_four_times_wider(spec):
     """Gaps of >= 80 px: a disc of radius 40 px still finds a path (learnable scenarios)."""
     scenario = load_scenario(spec)
@@ -187,6 +188,6 @@ def test_scenario_show_reports_bad_input(tmp_path, capsys, argv, problem):
     assert not (tmp_path / 'map.png').exists()
 
 
-def test_trial_counts_name_an_unknown_method():
-    with pytest.raises(ValueError, match="'S5'"):
-        load_scenario('1').trial_counts('S5')
+def test_trial_counts_name_an_unknown_family():
+    with pytest.raises(ValueError, match="'S4'"):
+        load_scenario('1').trial_counts('S4')

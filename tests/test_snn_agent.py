@@ -6,7 +6,7 @@ import pytest
 
 from sim_node.observation import Observation
 from snn_nav.experiments.qlearning import QLearningConfig
-from snn_nav.snn.agent import SPIKE_GROUP_NAMES, SNNAgent
+from snn_nav.snn.agent import SNNAgent
 from snn_nav.snn.config import snn_config
 from snn_nav.snn.lif import _add_rows, lif_step
 from snn_nav.snn.poisson import poisson_spikes
@@ -213,7 +213,7 @@ def test_steering_and_spike_counts():
     assert agent.steering_deg(np.array([30.0, 10.0])) == 20.0    # f_l > f_r turns right
     assert agent.steering_deg(np.array([0.0, 400.0])) == -90.0   # clipped
     step = agent.step(OBS, REWARD, True)
-    assert step.group_spike_counts.shape == (len(SPIKE_GROUP_NAMES),)
+    assert step.group_spike_counts.shape == (len(agent.spike_group_names),)
     window_s = agent.cfg.simulation.window_ms / 1000.0
     np.testing.assert_allclose(step.motor_rates_hz, step.group_spike_counts[-2:] / window_s)
     assert step.theta_deg == agent.steering_deg(step.motor_rates_hz)
@@ -285,3 +285,36 @@ def test_warm_up_leaves_the_agent_as_it_was():
         assert x.theta_deg == y.theta_deg
     np.testing.assert_array_equal(warmed.m_ih, twin.m_ih)
     np.testing.assert_array_equal(warmed.m_ho, twin.m_ho)
+
+
+def test_a_reward_baseline_subtracts_the_running_mean_of_each_groups_reward():
+    """With reward_baseline_tau_steps = 2 the rule sees r, then r - r/2, r - 3r/4: the
+    same weights, bit for bit, as the paper's rule given those rewards (halves and
+    quarters of +-1 and +-0.5 are exact in binary)."""
+    reward = route(1.0, -0.5)
+    centred = agent_of(seed=5, overrides={'plasticity.reward_baseline_tau_steps': 2.0})
+    plain = agent_of(seed=5)
+    for used in (reward, reward / 2, reward / 4):
+        centred.step(OBS, reward, True)
+        plain.step(OBS, used, True)
+        np.testing.assert_array_equal(centred.m_ih, plain.m_ih)
+        np.testing.assert_array_equal(centred.m_ho, plain.m_ho)
+    np.testing.assert_array_equal(centred.reward_baseline, reward * 7 / 8)
+    np.testing.assert_array_equal(plain.reward_baseline, np.zeros(len(GROUP_NAMES)))
+
+
+def test_the_reward_baseline_is_saved_and_a_file_without_it_is_named(tmp_path):
+    agent = agent_of('S4x', seed=2)
+    run_steps(agent, 2)
+    agent.save(tmp_path / 'agent.npz')
+    loaded = SNNAgent.load(tmp_path / 'agent.npz')
+    np.testing.assert_array_equal(loaded.reward_baseline, agent.reward_baseline)
+    assert np.any(agent.reward_baseline)
+    for x, y in zip(run_steps(agent, 2), run_steps(loaded, 2)):
+        np.testing.assert_array_equal(x.group_spike_counts, y.group_spike_counts)
+    np.testing.assert_array_equal(loaded.m_ih, agent.m_ih)
+    with np.load(tmp_path / 'agent.npz') as data:
+        np.savez(tmp_path / 'old.npz', **{k: data[k] for k in data.files
+                                          if k != 'reward_baseline'})
+    with pytest.raises(ValueError, match='old.npz.*reward_baseline'):
+        SNNAgent.load(tmp_path / 'old.npz')

@@ -68,8 +68,8 @@ def _times_started(client, key):
 def test_killed_worker_loses_no_run(cluster, pool_results):
     pool_runs = pool_results[0]
     specs = [{'method': run['method'], 'scenario': 1, 'seed': run['seed'],
-              'n_learn': reproduce.QUICK['n_learn'], 'n_test': reproduce.QUICK['n_test']}
-             for run in pool_runs]
+              'n_learn': reproduce.QUICK['n_learn'], 'n_test': reproduce.QUICK['n_test'],
+              'probe': True} for run in pool_runs]
     outcome = {}
 
     def sweep_on_cluster():

@@ -7,6 +7,7 @@ import json
 import sys
 
 import matplotlib
+import numpy as np
 
 matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
@@ -162,6 +163,85 @@ def weight_histograms(before, after, path, title):
         ax.set_xlabel('w (mV)', fontsize=8)
     axes[0][0].legend(fontsize=7)
     figure.suptitle(title, fontsize=10)
+    figure.tight_layout()
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
+
+
+# Policy probes (experiments.probe): the reflexes of one agent, and across seeds.
+
+VERDICT_COLOURS = {True: 'tab:green', False: 'tab:red', None: 'tab:gray'}
+
+
+def reflex_map(document, path, title=None):
+    """One agent's probe: theta per pattern (mean, sd), green where the reflex the
+    pattern asks for is learned, red where it is not, grey where none is asked."""
+    patterns = document['patterns']
+    figure, ax = plt.subplots(figsize=(7, 0.38 * len(patterns) + 1.3))
+    rows = range(len(patterns))[::-1]
+    ax.barh(rows, [p['theta_mean_deg'] for p in patterns],
+            xerr=[p['theta_sd_deg'] for p in patterns],
+            color=[VERDICT_COLOURS[p['learned']] for p in patterns], alpha=0.8)
+    ax.set_yticks(list(rows), [f'{p["name"]} (wants {p["wants"] or "-"})' for p in patterns],
+                  fontsize=8)
+    limit = document['learned_deg']
+    ax.axvspan(-limit, limit, color='0.9', zorder=0)
+    ax.axvline(0.0, color='black', linewidth=0.8)
+    ax.set_xlim(-95, 95)
+    ax.set_xlabel('theta (deg): < 0 turns left, > 0 turns right')
+    ax.set_title(title or f'{document["method"]}: reflexes, plasticity off', fontsize=10)
+    figure.tight_layout()
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
+
+
+def probe_spread(documents, path, title):
+    """Many agents' probes: per pattern, each agent's mean theta as a dot, one colour
+    per method. documents: {method: [probe documents, one per seed]}."""
+    names = [p['name'] for p in next(iter(documents.values()))[0]['patterns']]
+    figure, ax = plt.subplots(figsize=(10, 4.2))
+    width = 0.8 / len(documents)
+    rng = np.random.default_rng(0)           # jitter only, for legibility
+    for index, (method, probes) in enumerate(documents.items()):
+        offset = -0.4 + width * (index + 0.5)
+        for column, name in enumerate(names):
+            values = [next(p['theta_mean_deg'] for p in doc['patterns'] if p['name'] == name)
+                      for doc in probes]
+            xs = column + offset + rng.uniform(-0.3, 0.3, len(values)) * width
+            ax.scatter(xs, values, s=9, color=f'C{index}',
+                       label=method if column == 0 else None)
+    limit = next(iter(documents.values()))[0]['learned_deg']
+    ax.axhspan(-limit, limit, color='0.9', zorder=0)
+    ax.axhline(0.0, color='black', linewidth=0.8)
+    ax.set_xticks(range(len(names)), [name.replace('/', '\n') for name in names], fontsize=7)
+    ax.set_ylabel('theta (deg), > 0 turns right')
+    ax.set_ylim(-95, 95)
+    ax.set_title(title, fontsize=10)
+    ax.legend(fontsize=7, ncol=len(documents), loc='upper center')
+    figure.tight_layout()
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
+
+
+def sr_spread(by_scenario, path):
+    """Testing SR of every seed, per scenario and method: the spread the mean hides.
+
+    by_scenario: {scenario: {method or variant: [runs, each with 'sr_testing']}}.
+    """
+    figure, axes = plt.subplots(1, len(by_scenario), figsize=(4.2 * len(by_scenario), 3.6),
+                                squeeze=False, sharey=True)
+    rng = np.random.default_rng(0)           # jitter only, for legibility
+    for ax, (scenario, variants) in zip(axes[0], by_scenario.items()):
+        for column, (variant, runs) in enumerate(variants.items()):
+            values = [100 * run['sr_testing'] for run in runs if run['sr_testing'] is not None]
+            ax.scatter(column + rng.uniform(-0.18, 0.18, len(values)), values, s=10,
+                       color=f'C{column}')
+            if values:
+                ax.plot([column - 0.3, column + 0.3], [np.mean(values)] * 2, color='black')
+        ax.set_xticks(range(len(variants)), list(variants), fontsize=8, rotation=45)
+        ax.set_title(f'scenario {scenario}', fontsize=10)
+        ax.set_ylim(-3, 103)
+    axes[0][0].set_ylabel('testing SR per seed (%); bar: mean')
     figure.tight_layout()
     figure.savefig(path, dpi=100)
     plt.close(figure)

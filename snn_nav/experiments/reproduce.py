@@ -2,15 +2,23 @@
 
 Every (method, scenario, seed) is one session with the paper's trial counts; the
 summary gives, per method and scenario, the mean over seeds and its 95% t-interval,
-beside the paper's single-seed number.
+beside the paper's single-seed number, and the spread over seeds. The paper's methods
+(faithful rows) and the extended presets (model.md section 10) are reported apart, the
+paper's ordering checked on each kind. Every trained agent is probed
+(`experiments.probe`): the table says which share of seeds learned each reflex.
 """
 import json
 import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 from sim_node.scenario import load_scenario
 from snn_nav.experiments import stats, sweep
+from snn_nav.experiments.probe import PATTERNS, target_side_difference_deg
+from snn_nav.snn import config
+from snn_nav.snn.config import EXTENDED_METHODS
 
 # model.md section 9's table: (SR-learning %, SR-testing %, N_mv) per method and scenario number.
 PAPER = {
@@ -21,15 +29,43 @@ PAPER = {
     ('S4', 1): (70, 100, 46), ('S4', 2): (40, 90, 62), ('S4', 3): (45, 90, 54),
 }
 METHOD_LABELS = {'Q': 'Q-learning', 'S1': 'S1: A-RM', 'S2': 'S2: M-RM',
-                 'S3': 'S3: A-RM, E+I hidden', 'S4': 'S4: M-RM, E+I hidden'}
+                 'S3': 'S3: A-RM, E+I hidden', 'S4': 'S4: M-RM, E+I hidden',
+                 'S3x': 'S3x: S3 + goal seeking (extended)',
+                 'S4x': 'S4x: S4 + goal seeking (extended)'}
+# The paper's claims on its rows (Tables III-V), checked on the faithful and on the
+# extended rows: (kind, claim, [(better, worse), ...]) by mean testing SR.
+ORDERINGS = (
+    ('faithful', 'every SNN beats Q-learning', [(m, 'Q') for m in ('S1', 'S2', 'S3', 'S4')]),
+    ('faithful', 'M-RM >= A-RM (S2 >= S1, S4 >= S3)', [('S2', 'S1'), ('S4', 'S3')]),
+    ('faithful', 'S4 >= every other SNN', [('S4', m) for m in ('S1', 'S2', 'S3')]),
+    ('extended', 'every extended SNN beats Q-learning', [(m, 'Q') for m in EXTENDED_METHODS]),
+    ('extended', 'M-RM >= A-RM (S4x >= S3x)', [('S4x', 'S3x')]),
+    ('extended', 'S4x >= S4 (the extension helps)', [('S4x', 'S4')]),
+)
 # --quick: a smoke-sized grid (two seeds, a few trials) that still runs every code path.
 QUICK = {'seeds': 2, 'n_learn': 2, 'n_test': 1}
-# Ablations: (label, method, overrides) variants of S3 (A rule) and S4 (M rule).
+
+
+def leave_one_out(method='S4x', base='S4', layer='goal_seeking'):
+    """`method`, then `method` with each field of preset layer `layer` put back to the
+    paper's value (its default) one at a time, then the paper's preset `base`."""
+    defaults = config.to_dict(config.SNNConfig())
+    variants = [(method, method, None)]
+    for section, values in config.preset_layers(layer)[-1].items():
+        for name in values:
+            path = f'{section}.{name}'
+            variants.append((f'{method}, paper {path}', method, {path: defaults[section][name]}))
+    return variants + [(base, base, None)]
+
+
+# Ablations: (label, method, overrides) variants of S3 (A rule) and S4 (M rule), and the
+# extension's leave-one-out.
 ABLATIONS = {
     'routing': [(f'{method} routing={routing}', method, {'reward': {'routing': routing}})
                 for method in ('S3', 'S4') for routing in ('fine', 'global')],
     'k': [(f'{method} k={k}', method, {'reward': {'k': k}})
           for method in ('S3', 'S4') for k in (0.0, 0.3, 0.8, 1.3, 1.8)],
+    'goal_seeking': leave_one_out(),
 }
 SUMMARY_KEYS = ('sr_learning', 'sr_testing', 'nmv_learning', 'nmv_testing')
 
@@ -40,7 +76,7 @@ def grid(methods, scenarios, seeds, ablation=None, n_learn=None, n_test=None):
                 else [(method, method, None) for method in methods])
     return [(label, {'method': method, 'scenario': scenario, 'seed': seed,
                      'n_learn': n_learn, 'n_test': n_test, 'overrides': overrides,
-                     'progress': False})
+                     'progress': False, 'probe': True})
             for label, method, overrides in variants
             for scenario in scenarios for seed in seeds]
 
@@ -62,8 +98,41 @@ def summarise(labels, results):
             if values and key.startswith('sr_'):      # a rate cannot leave [0, 1]
                 ci95 = (max(ci95[0], 0.0), min(ci95[1], 1.0))
             row[key], row[f'{key}_ci95'] = mean, list(ci95)
+        testing = [run['sr_testing'] for run in runs if run['sr_testing'] is not None]
+        if testing:
+            row['sr_testing_seeds'] = {'min': min(testing), 'median': float(np.median(testing)),
+                                       'max': max(testing)}
+        if all('probe' in run for run in runs):
+            row['reflexes'] = reflex_shares([run['probe'] for run in runs])
         summary.append(row)
     return summary
+
+
+def reflex_shares(probes):
+    """Per pattern that asks for a reflex, the share of seeds that learned it, and the
+    median target side difference (theta target right - target left, degrees)."""
+    shares = {pattern.name: float(np.mean([next(p['learned'] for p in document['patterns']
+                                                 if p['name'] == pattern.name)
+                                            for document in probes]))
+              for pattern in PATTERNS if pattern.wants is not None}
+    return {'learned': shares, 'target_side_difference_deg_median': float(np.median(
+        [target_side_difference_deg(document) for document in probes]))}
+
+
+def ordering_checks(summary):
+    """The paper's orderings (ORDERINGS) per scenario, where both sides were run:
+    [(kind, claim, scenario, holds, what failed)]."""
+    checks = []
+    for scenario in dict.fromkeys(row['scenario'] for row in summary):
+        sr = {row['method']: row['sr_testing'] for row in summary
+              if row['scenario'] == scenario and 'variant' not in row}
+        for kind, claim, pairs in ORDERINGS:
+            pairs = [(a, b) for a, b in pairs if sr.get(a) is not None and sr.get(b) is not None]
+            if pairs:
+                failed = [f'{a} {100 * sr[a]:.0f}% < {b} {100 * sr[b]:.0f}%'
+                          for a, b in pairs if sr[a] < sr[b]]
+                checks.append((kind, claim, scenario, not failed, '; '.join(failed)))
+    return checks
 
 
 def _cell(mean, ci95, percent):
@@ -82,21 +151,64 @@ def table_markdown(summary, command, wall_s):
              'learning: N_mv learn).', '']
     for scenario in dict.fromkeys(row['scenario'] for row in summary):
         lines += [f'### Scenario {scenario}', '',
-                  '| method | seeds | SR-learn | (paper) | SR-test | (paper) | N_mv test | '
-                  '(paper) | N_mv learn |', '|---|---|---|---|---|---|---|---|---|']
-        for row in (r for r in summary if r['scenario'] == scenario):
+                  '| method | seeds | SR-learn | (paper) | SR-test | (paper) | SR-test per seed '
+                  '(min / median / max) | N_mv test | (paper) | N_mv learn |',
+                  '|---|---|---|---|---|---|---|---|---|---|']
+        rows = [r for r in summary if r['scenario'] == scenario]
+        for row in rows:
+            if row['method'] in EXTENDED_METHODS and 'variant' not in row and \
+                    row is next(r for r in rows if r['method'] in EXTENDED_METHODS):
+                lines.append('| *extended, beyond the paper* | | | | | | | | | |')
             paper = None if 'variant' in row else PAPER.get((row['method'], scenario))
             paper_cells = ([f'{paper[0]}%', f'{paper[1]}%', f'{paper[2]}'] if paper
                            else ['-', '-', '-'])
             label = row.get('variant', METHOD_LABELS[row['method']])
+            spread = row.get('sr_testing_seeds')
+            spread_cell = (' / '.join(f'{100 * spread[k]:.0f}%' for k in ('min', 'median', 'max'))
+                           if spread else 'n/a')
             lines.append(
                 f'| {label} | {row["seeds"]} '
                 f'| {_cell(row["sr_learning"], row["sr_learning_ci95"], True)} | {paper_cells[0]} '
                 f'| {_cell(row["sr_testing"], row["sr_testing_ci95"], True)} | {paper_cells[1]} '
+                f'| {spread_cell} '
                 f'| {_cell(row["nmv_testing"], row["nmv_testing_ci95"], False)} | {paper_cells[2]} '
                 f'| {_cell(row["nmv_learning"], row["nmv_learning_ci95"], False)} |')
         lines.append('')
+    lines += reflex_table(summary) + ordering_table(summary)
     return '\n'.join(lines)
+
+
+def reflex_table(summary):
+    """Markdown: per method and scenario, the share of seeds that learned each reflex."""
+    rows = [row for row in summary if 'reflexes' in row]
+    if not rows:
+        return []
+    names = list(rows[0]['reflexes']['learned'])
+    lines = ['### Reflexes learned (share of seeds; `snn-nav probe`)', '',
+             'A reflex is learned when the probe\'s theta has the sign its pattern asks for '
+             'and |theta| > 10 degrees; "R - L" is the median over seeds of theta with the '
+             'target on the right minus on the left, within d_tar.', '',
+             '| method | scenario | ' + ' | '.join(names) + ' | R - L |',
+             '|---|---|' + '---|' * (len(names) + 1)]
+    for row in rows:
+        shares = row['reflexes']['learned']
+        label = row.get('variant', row['method'])
+        lines.append(f'| {label} | {row["scenario"]} | '
+                     + ' | '.join(f'{100 * shares[name]:.0f}%' for name in names)
+                     + f' | {row["reflexes"]["target_side_difference_deg_median"]:+.0f} |')
+    return lines + ['']
+
+
+def ordering_table(summary):
+    """Markdown: the paper's orderings, checked on the faithful and the extended rows."""
+    checks = ordering_checks(summary)
+    if not checks:
+        return []
+    lines = ['### The paper\'s ordering (mean testing SR)', '',
+             '| rows | claim | scenario | holds | where not |', '|---|---|---|---|---|']
+    lines += [f'| {kind} | {claim} | {scenario} | {"yes" if holds else "no"} | {failed} |'
+              for kind, claim, scenario, holds, failed in checks]
+    return lines + ['']
 
 
 def _scenario_key(spec):
@@ -129,7 +241,24 @@ def reproduce(methods, scenarios, seeds, out_dir, workers=2, scheduler=None, qui
                 'summary': summary, 'runs': per_seed}
     (out_dir / 'results.json').write_text(json.dumps(document, indent=1))
     (out_dir / 'table.md').write_text(table_markdown(summary, command, wall_s))
+    write_spread_figures(per_seed, out_dir)
     return summary
+
+
+def write_spread_figures(per_seed, out_dir):
+    """Per scenario: every seed's probe (probe_spread_scenarioS.png) and every seed's
+    testing SR (sr_spread.png), one colour per method or variant."""
+    from snn_nav.experiments import plots
+    by_scenario = {}
+    for run in per_seed:
+        by_scenario.setdefault(run['scenario'], {}).setdefault(run['variant'], []).append(run)
+    for scenario, variants in by_scenario.items():
+        name = Path(str(scenario)).stem
+        plots.probe_spread({variant: [run['probe'] for run in runs]
+                            for variant, runs in variants.items()},
+                           out_dir / f'probe_spread_scenario{name}.png',
+                           f'scenario {scenario}: each seed\'s reflexes after learning')
+    plots.sr_spread(by_scenario, out_dir / 'sr_spread.png')
 
 
 def _run_name(spec):

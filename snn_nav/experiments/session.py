@@ -17,7 +17,8 @@ from tqdm import tqdm
 from sim_node.scenario import load_scenario
 from sim_node.world import Outcome, World
 from snn_nav.experiments import qlearning
-from snn_nav.experiments.methods import method_config
+from snn_nav.experiments import probe as policy_probe
+from snn_nav.experiments.methods import method_config, method_family
 from snn_nav.seeds import session_streams
 from snn_nav.snn import config, rewards
 from snn_nav.snn.agent import SNNAgent
@@ -44,7 +45,7 @@ def movement_threshold_deg(cfg):
 
 
 def build_learner(method, overrides, streams):
-    """The learner of a method ('Q', 'S1'..'S4') with its config overrides applied."""
+    """The learner of a method (methods.METHODS) with its config overrides applied."""
     cfg = method_config(method, overrides)
     if method == 'Q':
         return Learner(qlearning.QLearningAgent(cfg, streams.policy),
@@ -87,7 +88,7 @@ def session_phases(scenario, method, n_learn=None, n_test=None):
 
     None counts mean the paper's (model.md section 9); the ROS conductor plays the same list.
     """
-    paper_learn, paper_test = scenario.trial_counts(method)
+    paper_learn, paper_test = scenario.trial_counts(method_family(method))
     phases = [('learning', paper_learn if n_learn is None else n_learn,
                scenario.learning_schedule, True),
               ('testing', paper_test if n_test is None else n_test, 'random', False)]
@@ -143,25 +144,31 @@ class Session:
 
 
 def run_session(method, scenario, seed, n_learn=None, n_test=None, overrides=None,
-                progress=True, out_dir=None, figures=False):
+                progress=True, out_dir=None, figures=False, probe=False):
     """The result.json of `snn-nav run`; with out_dir, also written there (with figures).
 
-    out_dir also gets the trained agent (agent.npz); figures: the trajectories of the
-    last learning and the first testing trial, the learning curve and, for an SNN, its
-    weights before and after learning.
+    out_dir also gets the trained agent (agent.npz) and its policy probe (probe.json);
+    figures: the trajectories of the last learning and the first testing trial, the
+    learning curve, the probe's reflex map and, for an SNN, its weights before and after
+    learning. probe: the returned dict also holds the probe (key 'probe'; result.json
+    does not).
     """
     session = Session(method, scenario, seed, overrides)
     agent = session.learner.agent
     weights_before = weight_groups(agent)
     result = session.run(n_learn, n_test, progress)
+    document = None
     if out_dir is not None:
         out_dir = Path(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)
         (out_dir / 'result.json').write_text(json.dumps(result))
         agent.save(out_dir / 'agent.npz')
+        document = policy_probe.write_probe(agent, out_dir, figure=figures)
         if figures:
             write_figures(result, session.scenario, out_dir, weights_before,
                           weight_groups(agent))
+    if probe:
+        result = {**result, 'probe': document or policy_probe.probe(agent)}
     return result
 
 

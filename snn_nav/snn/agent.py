@@ -18,7 +18,7 @@ import numpy as np
 
 from snn_nav.seeds import rng_from_state_json, rng_state_json
 from snn_nav.snn import config as config_module
-from snn_nav.snn.encoding import group_frequencies_hz
+from snn_nav.snn.encoding import group_frequencies_hz, input_groups
 from snn_nav.snn.lif import LIFConstants, simulate_window
 from snn_nav.snn.network import build_layout, initial_magnitudes, weight_groups
 from snn_nav.snn.plasticity import EligibilityWorkspace, RewardedProjection, TraceConstants, \
@@ -26,11 +26,8 @@ from snn_nav.snn.plasticity import EligibilityWorkspace, RewardedProjection, Tra
 from snn_nav.snn.poisson import poisson_spikes
 from snn_nav.snn.rewards import GROUP_NAMES
 
-READINGS = ('us_right', 'us_right_diag', 'us_front', 'us_left_diag', 'us_left',
-            'target_distance', 'target_angle')
-SPIKE_GROUP_NAMES = tuple(f'input/{name}' for name in READINGS) + (
-    'hidden/left_E', 'hidden/left_I', 'hidden/right_E', 'hidden/right_I',
-    'motor/left', 'motor/right')
+HIDDEN_AND_MOTOR_GROUPS = ('hidden/left_E', 'hidden/left_I', 'hidden/right_E',
+                           'hidden/right_I', 'motor/left', 'motor/right')
 WARM_UP_RATE_HZ = 50.0         # every input group firing: every kernel does real work
 STATE_ARRAYS = ('v_hidden', 'refractory_hidden', 'v_motor', 'refractory_motor',
                 'p_plus_input', 'p_minus_hidden', 'p_plus_hidden', 'p_minus_motor',
@@ -42,7 +39,7 @@ class AgentStep:
     """What an agent answers to one observation.
 
     theta_deg: steering angle (> 0 turns right); motor_rates_hz: (left, right) rates
-    over the window, or None; group_spike_counts: spikes per SPIKE_GROUP_NAMES entry over
+    over the window, or None; group_spike_counts: spikes per spike_group_names entry over
     the window, or None (Q-learning has neither).
     """
     theta_deg: float
@@ -57,6 +54,13 @@ class WindowResult:
     hidden_train: tuple
     motor_train: tuple
     motor_counts: np.ndarray
+
+
+def spike_group_names(network_cfg):
+    """The groups AgentStep.group_spike_counts counts, in order: the input groups, the
+    hidden halves' E and I, the two motors."""
+    return tuple(f'input/{name}' for name in input_groups(network_cfg)) + \
+        HIDDEN_AND_MOTOR_GROUPS
 
 
 @functools.lru_cache(maxsize=8)
@@ -83,6 +87,7 @@ class SNNAgent:
         self.projections = (
             RewardedProjection(self.m_ih, layout.sign_input, layout.group_ih, layout.bound_ih_mv),
             RewardedProjection(self.m_ho, layout.sign_hidden, layout.group_ho, layout.bound_ho_mv))
+        self.spike_group_names = spike_group_names(cfg.network)
         self._spike_group_of = self._spike_group_map()
         n_steps = cfg.simulation.steps_per_window
         self._spike_buffers = LIFConstants.spike_buffers(self.layout.n_hidden, 2, n_steps)
@@ -90,6 +95,9 @@ class SNNAgent:
                                                  n_steps),
                             EligibilityWorkspace(self.layout.n_hidden, 2, n_steps))
         self._pending_window = None      # a learning window awaiting `learn`
+        # The running mean of each group's reward (reward_baseline_tau_steps > 0): like
+        # the weights, the learner's state across trials.
+        self.reward_baseline = np.zeros(len(GROUP_NAMES))
         self.begin_trial()
 
     # -- the agents' protocol ---------------------------------------------------------
@@ -124,7 +132,7 @@ class SNNAgent:
         return self._agent_step(self._simulate(self._group_rates_hz(obs), learning))
 
     def _group_rates_hz(self, obs):
-        return group_frequencies_hz(obs, self.cfg.network.frequency_table)
+        return group_frequencies_hz(obs, self.cfg.network)
 
     def _agent_step(self, window):
         """Steering and introspection from one simulated window."""
@@ -140,7 +148,18 @@ class SNNAgent:
                                'first, once per learn')
         reward = self._check_reward(reward)
         window, self._pending_window = self._pending_window, None
-        self._apply(reward, *self._eligibility(window))
+        self._apply(self._less_baseline(reward), *self._eligibility(window))
+
+    def _less_baseline(self, reward):
+        """A step's reward as the rule uses it: as it is, or, with
+        reward_baseline_tau_steps > 0, less its running mean (model.md section 10.3),
+        which then follows this reward."""
+        tau_steps = self.cfg.plasticity.reward_baseline_tau_steps
+        if tau_steps == 0:
+            return reward
+        surprise = reward - self.reward_baseline
+        self.reward_baseline += surprise / tau_steps
+        return surprise
 
     def end_trial(self, reward, learning):
         """The terminal reward on the eligibility left after the last window; then the
@@ -165,7 +184,7 @@ class SNNAgent:
                         magnitudes=(self.m_ih.copy(), self.m_ho.copy()))
         # One learning window calls every kernel (a testing window and a trial's end
         # call a subset); the reward is non-zero, so the rule runs too.
-        copy.run_window(np.full(len(READINGS), WARM_UP_RATE_HZ),
+        copy.run_window(np.full(len(input_groups(self.cfg.network)), WARM_UP_RATE_HZ),
                         np.ones(len(GROUP_NAMES)), True)
         config_yaml(self.cfg)
 
@@ -255,10 +274,12 @@ class SNNAgent:
         return reward
 
     def _spike_group_map(self):
-        """For each neuron (input, hidden, motor), its index in SPIKE_GROUP_NAMES."""
+        """For each neuron (input, hidden, motor), its index in spike_group_names."""
         layout = self.layout
-        hidden = 7 + 2 * layout.hidden_motor + (layout.sign_hidden < 0)
-        return np.r_[layout.input_group, hidden, 11, 12].astype(np.int64)
+        n_inputs = int(layout.input_group.max()) + 1
+        hidden = n_inputs + 2 * layout.hidden_motor + (layout.sign_hidden < 0)
+        motor = n_inputs + 4 + np.arange(2)
+        return np.r_[layout.input_group, hidden, motor].astype(np.int64)
 
     def _group_spike_counts(self, window):
         """Spikes per neuron, then per group: counting per neuron first is cheaper than
@@ -268,7 +289,7 @@ class SNNAgent:
             np.bincount(window.hidden_train[1], minlength=self.layout.n_hidden),
             np.bincount(window.motor_train[1], minlength=2)))
         return np.bincount(self._spike_group_of, weights=per_neuron,
-                           minlength=len(SPIKE_GROUP_NAMES)).astype(np.int64)
+                           minlength=len(self.spike_group_names)).astype(np.int64)
 
     # -- persistence -------------------------------------------------------------------
     def save(self, path):
@@ -281,6 +302,8 @@ class SNNAgent:
         self._require_no_pending('save')
         arrays = {} if self.at_rest else {f'state_{name}': self.state[name]
                                           for name in STATE_ARRAYS}
+        if self.cfg.plasticity.reward_baseline_tau_steps:
+            arrays['reward_baseline'] = self.reward_baseline
         np.savez(path, m_ih=self.m_ih, m_ho=self.m_ho,
                  config_yaml=np.array(config_yaml(self.cfg)),
                  rng_state_json=np.array(rng_state_json(self.rng)), **arrays)
@@ -304,4 +327,9 @@ class SNNAgent:
             for name in saved:                  # none: saved at rest
                 agent.state[name][...] = data[f'state_{name}']
             agent.at_rest = not saved
+            if cfg.plasticity.reward_baseline_tau_steps:
+                if 'reward_baseline' not in data.files:
+                    raise ValueError(f'{path}: its config has a reward baseline, the file '
+                                     'lacks reward_baseline')
+                agent.reward_baseline[...] = data['reward_baseline']
         return agent

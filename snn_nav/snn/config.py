@@ -4,7 +4,9 @@ A config is a tree of frozen dataclasses. The presets S1-S4 (the paper's Table I
 data, `snn_nav/snn/presets/S*.yaml`, each a set of overrides of the defaults below; a user's
 YAML (`snn-nav run --config`) overrides a preset the same way. Each open parameter
 (a **Choice** of docs/model.md) carries its default and a one-line reason; the paper's fixed values
-say where they come from.
+say where they come from. Departures from the paper (model.md section 10) are fields too,
+each with a default that is the paper's model; only the extended presets S3x and S4x set
+them.
 """
 import dataclasses
 import math
@@ -14,7 +16,9 @@ from pathlib import Path
 import yaml
 
 PRESETS_DIR = Path(__file__).parent / 'presets'
-SNN_METHODS = ('S1', 'S2', 'S3', 'S4')        # the presets
+PAPER_METHODS = ('S1', 'S2', 'S3', 'S4')      # the paper's Table II
+EXTENDED_METHODS = ('S3x', 'S4x')             # beyond the paper (model.md section 10)
+SNN_METHODS = PAPER_METHODS + EXTENDED_METHODS  # the presets
 
 
 class ConfigError(ValueError):
@@ -50,10 +54,21 @@ class NetworkConfig:
     # Which input-to-hidden synapses get reduced_bound_mv (model.md section 3 Choice): 'onto_hidden_I'
     # (default: the half onto hidden inhibitory neurons), 'onto_hidden_E', 'none'.
     reduced_bound_synapses: str = 'onto_hidden_I'
+    # Extensions (model.md section 10.1); the defaults are the paper's encoding.
+    # 'clearance': a beam fires faster the farther its echo (paper V-B); 'proximity': the
+    # same three frequencies the other way round, so a beam with nothing near is silent
+    # and cannot carry a bias every clear step would train.
+    ultrasonic_code: str = 'clearance'
+    # 'region_rate': one group, its rate set by the target's region (paper V-B);
+    # 'bearing_pair': two groups, target on the right / on the left, each at the top
+    # rate times min(|bearing|, 90 deg) / 90 deg on its side, silent on the other.
+    target_code: str = 'region_rate'
 
     def __post_init__(self):
         one_of(self.hidden, ('reference', 'proposed'), 'NetworkConfig.hidden')
         one_of(self.frequency_table, ('reference', 'proposed'), 'NetworkConfig.frequency_table')
+        one_of(self.ultrasonic_code, ('clearance', 'proximity'), 'NetworkConfig.ultrasonic_code')
+        one_of(self.target_code, ('region_rate', 'bearing_pair'), 'NetworkConfig.target_code')
         one_of(self.reduced_bound_synapses, ('onto_hidden_I', 'onto_hidden_E', 'none'),
                 'NetworkConfig.reduced_bound_synapses')
         _positive(self, ('n_input_e_per_group', 'n_input_i_per_group', 'w_max_mv',
@@ -112,9 +127,16 @@ class PlasticityConfig:
     # Tuned like gamma_M (S3, seeds 1000-1002, scenarios 1 and 3): 1.25e-5..2.5e-5 learn
     # best; 5e-5 (gamma_M x 2.5 mV at model.md section 4's starting gamma_M) sends the robot into circles.
     gamma_additive: float = 2.5e-5
+    # Extension (model.md section 10.3): > 0 makes each step's reward r - r_bar, r_bar its
+    # running mean over about this many control steps (reward prediction error); 0 is
+    # the paper's rule, the reward as it is.
+    reward_baseline_tau_steps: float = 0.0
 
     def __post_init__(self):
         one_of(self.rule, ('additive', 'multiplicative'), 'PlasticityConfig.rule')
+        _require(self.reward_baseline_tau_steps == 0 or self.reward_baseline_tau_steps >= 1,
+                 'PlasticityConfig.reward_baseline_tau_steps',
+                 f'must be 0 (off) or >= 1 control step, got {self.reward_baseline_tau_steps}')
         _positive(self, ('a_plus_mv', 'tau_plus_ms', 'tau_minus_ms', 'tau_z_ms'))
         _require(self.a_minus_mv < 0, 'PlasticityConfig.a_minus_mv',
                  f'must be < 0 (depression), got {self.a_minus_mv}')
@@ -137,9 +159,25 @@ class RewardConfig:
     d_tar_px: float = 200.0      # paper III-B
     r3_offset: float = 1.0       # eq. 10's constant
     routing: str = 'fine'        # 'fine' (model.md section 6 signs) or 'global' (the paper's poor ablation)
+    # Which side an obstacle is on (model.md section 5.2 Choice): 'nearest_reading', the
+    # side of the nearest beam in px; 'nearest_interval' (section 10.2), the side of the
+    # nearest beam as the network sees it, its interval, so two readings it cannot tell
+    # apart never get opposite rewards.
+    side_rule: str = 'nearest_reading'
+    # Extensions (model.md section 10.2); the defaults are the paper's eq. 10.
+    # 'one_sided': r3 to the motor that turns towards the target; 'push_pull': -r3 to the
+    # other motor too, the form the paper gives r1 and r2.
+    target_reward: str = 'one_sided'
+    # 'within_d_tar': r3 only closer than d_tar_px; 'everywhere': beyond it too, where its
+    # distance term is 0 and r3 is r3_offset.
+    target_reward_range: str = 'within_d_tar'
 
     def __post_init__(self):
         one_of(self.routing, ('fine', 'global'), 'RewardConfig.routing')
+        one_of(self.side_rule, ('nearest_reading', 'nearest_interval'), 'RewardConfig.side_rule')
+        one_of(self.target_reward, ('one_sided', 'push_pull'), 'RewardConfig.target_reward')
+        one_of(self.target_reward_range, ('within_d_tar', 'everywhere'),
+               'RewardConfig.target_reward_range')
         _positive(self, ('d_safe_px', 'd_tar_px'))
 
 
@@ -250,13 +288,23 @@ def load_overrides(path):
     return data
 
 
-def preset(method):
-    """The overrides of preset `method` (S1-S4), read from snn_nav/snn/presets/."""
-    one_of(method, SNN_METHODS, 'method')
-    return load_overrides(PRESETS_DIR / f'{method}.yaml')
+def preset_layers(name):
+    """The overrides of preset file `name` (snn_nav/snn/presets/NAME.yaml), as a list
+    applied in order.
+
+    A preset may start from others (`extends: [S4, goal_seeking]`): their layers come
+    first, so an extended preset states only what it adds.
+    """
+    overrides = load_overrides(PRESETS_DIR / f'{name}.yaml')
+    bases = overrides.pop('extends', [])
+    bases = [bases] if isinstance(bases, str) else bases
+    return [layer for base in bases for layer in preset_layers(base)] + [overrides]
 
 
 def snn_config(method, overrides=None):
-    """The SNNConfig of preset `method` (S1-S4) with optional overrides applied."""
-    cfg = merge(SNNConfig(method=method), preset(method), f'preset {method}')
+    """The SNNConfig of preset `method` (SNN_METHODS) with optional overrides applied."""
+    one_of(method, SNN_METHODS, 'method')
+    cfg = SNNConfig(method=method)
+    for layer in preset_layers(method):
+        cfg = merge(cfg, layer, f'preset {method}')
     return merge(cfg, overrides, method)

@@ -1,8 +1,10 @@
-"""Readings -> intervals -> group frequencies (model.md section 2), in one place.
+"""Readings -> intervals -> group frequencies (model.md sections 2 and 10.1), in one place.
 
 The interval indices are also the discretised state of the Q-learning baseline
 (3^5 x 4 x 4 = 3,888 states).
 """
+import math
+
 import numpy as np
 
 from sim_node.observation import Observation, TARGET_RANGE_PX
@@ -12,13 +14,24 @@ TARGET_DISTANCE_EDGES_PX = tuple(TARGET_RANGE_PX * k / 4 for k in (1, 2, 3))
 N_ULTRASONIC_INTERVALS = 3
 N_DISTANCE_INTERVALS = 4
 N_REGIONS = 4
-N_INPUT_GROUPS = 7
+ULTRASONIC_GROUPS = ('us_right', 'us_right_diag', 'us_front', 'us_left_diag', 'us_left')
+# The target's groups by NetworkConfig.target_code: the paper's one angle group, or the
+# two of a bearing pair (model.md section 10.1).
+TARGET_GROUPS = {'region_rate': ('target_distance', 'target_angle'),
+                 'bearing_pair': ('target_distance', 'target_right', 'target_left')}
+BEARING_PAIR_FULL_DEG = 90.0     # a bearing this far off the heading fires its side at the top rate
 
 # Group frequencies in Hz, indexed by interval: (ultrasonic, target distance, target angle).
 FREQUENCY_TABLES_HZ = {
     'reference': ((0.0, 20.0, 40.0), (10.0, 20.0, 30.0, 40.0), (10.0, 20.0, 30.0, 40.0)),
     'proposed': ((0.0, 50.0, 100.0), (25.0, 50.0, 75.0, 100.0), (25.0, 50.0, 75.0, 100.0)),
 }
+
+
+def input_groups(network_cfg):
+    """The names of the input groups, in neuron order: five beams right to left, then
+    the target's groups."""
+    return ULTRASONIC_GROUPS + TARGET_GROUPS[network_cfg.target_code]
 
 
 def intervals(observation: Observation):
@@ -29,12 +42,27 @@ def intervals(observation: Observation):
     return tuple(int(u) for u in ultrasonic) + (distance, observation.target_region - 1)
 
 
-def group_frequencies_hz(observation: Observation, table='proposed'):
-    """Firing rate of each of the seven input groups, in the order of the readings."""
-    ultrasonic_hz, distance_hz, region_hz = FREQUENCY_TABLES_HZ[table]
+def group_frequencies_hz(observation: Observation, network_cfg):
+    """Firing rate of each input group (input_groups order) for `network_cfg`'s table
+    and codes."""
+    ultrasonic_hz, distance_hz, region_hz = FREQUENCY_TABLES_HZ[network_cfg.frequency_table]
+    if network_cfg.ultrasonic_code == 'proximity':
+        ultrasonic_hz = ultrasonic_hz[::-1]
     index = intervals(observation)
-    rates = [ultrasonic_hz[i] for i in index[:5]] + [distance_hz[index[5]], region_hz[index[6]]]
+    rates = [ultrasonic_hz[i] for i in index[:5]] + [distance_hz[index[5]]]
+    if network_cfg.target_code == 'region_rate':
+        rates.append(region_hz[index[6]])
+    else:
+        rates.extend(bearing_pair_hz(observation.target_bearing_rad, region_hz[-1]))
     return np.asarray(rates, dtype=np.float64)
+
+
+def bearing_pair_hz(bearing_rad, top_hz):
+    """(target on the right, target on the left) rates: the side of the bearing fires at
+    top_hz times min(|bearing|, 90 deg) / 90 deg, the other is silent."""
+    bearing_deg = math.degrees(float(bearing_rad))
+    rate = top_hz * min(abs(bearing_deg), BEARING_PAIR_FULL_DEG) / BEARING_PAIR_FULL_DEG
+    return (rate, 0.0) if bearing_deg < 0 else (0.0, rate)
 
 
 def state_index(observation: Observation):

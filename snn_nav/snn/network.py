@@ -1,8 +1,8 @@
 """The feed-forward network's structure: layers, Dale signs, synapse groups and bounds (model.md section 3).
 
 Neuron order, fixed everywhere (spike counts, saved weights):
-- input: 7 groups in reading order (5 ultrasonic right to left, distance, angle), each
-  15 E then 15 I;
+- input: the groups of encoding.input_groups (5 ultrasonic right to left, distance, then
+  the angle or the bearing pair), each 15 E then 15 I;
 - hidden: the left motor's half, then the right's; each half E then I (reference: 105 E;
   proposed: 52 E + 52 I);
 - motor: left, right.
@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from snn_nav.snn.encoding import N_INPUT_GROUPS
+from snn_nav.snn.encoding import input_groups
 from snn_nav.snn.rewards import GROUP_NAMES, MOTORS, group_index
 
 NO_GROUP = -1                 # a synapse that does not exist (hidden -> the other motor)
@@ -48,8 +48,9 @@ def build_layout(network_cfg):
     """The Layout of `network_cfg` (model.md section 3, Table I)."""
     per_group = np.r_[np.ones(network_cfg.n_input_e_per_group),
                       -np.ones(network_cfg.n_input_i_per_group)]
-    sign_input = np.tile(per_group, N_INPUT_GROUPS)
-    input_group = np.repeat(np.arange(N_INPUT_GROUPS), per_group.size)
+    n_groups = len(input_groups(network_cfg))
+    sign_input = np.tile(per_group, n_groups)
+    input_group = np.repeat(np.arange(n_groups), per_group.size)
     n_e, n_i = HIDDEN_SIZES[network_cfg.hidden]
     half = np.r_[np.ones(n_e), -np.ones(n_i)]
     sign_hidden = np.tile(half, N_MOTORS)

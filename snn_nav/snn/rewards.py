@@ -7,6 +7,8 @@ the one call the experiment and the reward node make.
 """
 import numpy as np
 
+from snn_nav.snn.encoding import ULTRASONIC_EDGES_PX
+
 MOTORS = ('left', 'right')
 # Per motor: the synapse groups on its paths, with the sign of each one's effect on it.
 # An input-to-hidden synapse acts through its hidden neuron: s_pre * s_hidden; a
@@ -39,17 +41,27 @@ def outcome_value(outcome):
     return value
 
 
-def obstacle_side(ranges_px):
-    """'right' or 'left': the side of the nearest reading (model.md section 5 Choice).
+def obstacle_side(ranges_px, rule='nearest_reading'):
+    """'right' or 'left': the side the obstacle is on, by RewardConfig.side_rule.
 
-    The front beam counts for the side whose diagonal reads closer; a tie goes right.
+    'nearest_reading' (model.md section 5.2 Choice): the side of the nearest beam; the
+    front beam counts for the side whose diagonal reads closer; a tie goes right.
+    'nearest_interval' (section 10.2): the side whose nearest beam is in the nearer
+    interval (what the network sees), else the side of the nearer diagonal, else the
+    right; the front beam, on neither side, never decides.
     """
-    nearest = int(np.argmin(ranges_px))
-    if nearest in RIGHT_BEAMS:
-        return 'right'
-    if nearest in LEFT_BEAMS:
-        return 'left'
-    return 'right' if ranges_px[RIGHT_BEAMS[1]] <= ranges_px[LEFT_BEAMS[0]] else 'left'
+    if rule == 'nearest_reading':
+        nearest = int(np.argmin(ranges_px))
+        if nearest in RIGHT_BEAMS:
+            return 'right'
+        if nearest in LEFT_BEAMS:
+            return 'left'
+        return 'right' if ranges_px[RIGHT_BEAMS[1]] <= ranges_px[LEFT_BEAMS[0]] else 'left'
+    seen = np.searchsorted(ULTRASONIC_EDGES_PX, ranges_px, side='right')
+    right, left = min(seen[b] for b in RIGHT_BEAMS), min(seen[b] for b in LEFT_BEAMS)
+    if right == left:
+        right, left = seen[RIGHT_BEAMS[1]], seen[LEFT_BEAMS[0]]
+    return 'left' if left < right else 'right'
 
 
 def motor_rewards(obs, outcome, reward_cfg):
@@ -58,7 +70,8 @@ def motor_rewards(obs, outcome, reward_cfg):
     Collision and arrival give R_col / R_arr to both motors; a timeout gives nothing
     (it ends the trial with no terminal reward). Otherwise r1/r2 for an obstacle within
     d_safe (r1 to the motor on the obstacle's side, which turns the robot away) plus r3
-    near the target for the motor that turns towards it.
+    near the target for the motor that turns towards it (with reward_cfg's extensions,
+    model.md section 10.2: -r3 for the other motor too, and r3 at any distance).
     """
     value = outcome_value(outcome)
     if value == 'collision':
@@ -74,18 +87,25 @@ def motor_rewards(obs, outcome, reward_cfg):
         closeness = (reward_cfg.d_safe_px - nearest_px) / reward_cfg.d_safe_px
         r1, r2 = closeness + reward_cfg.k, -closeness - reward_cfg.k
         # Obstacle on the right: speed up the right motor (r1), slow the left one (r2).
-        away, towards = ('right', 'left') if obstacle_side(ranges_px) == 'right' else \
-            ('left', 'right')
+        side = obstacle_side(ranges_px, reward_cfg.side_rule)
+        away, towards = ('right', 'left') if side == 'right' else ('left', 'right')
         rewards[away] += r1
         rewards[towards] += r2
     target_px = obs.target_distance_px
-    if target_px < reward_cfg.d_tar_px:
-        r3 = (reward_cfg.d_tar_px - target_px) / reward_cfg.d_tar_px + reward_cfg.r3_offset
+    if target_px < reward_cfg.d_tar_px or reward_cfg.target_reward_range == 'everywhere':
+        closeness = max(reward_cfg.d_tar_px - target_px, 0.0) / reward_cfg.d_tar_px
+        r3 = closeness + reward_cfg.r3_offset
         # Target on the right (region 2): the left motor turns the robot right.
         motor = {2: 'left', 4: 'right'}.get(obs.target_region)
         if motor is not None:
             rewards[motor] += r3
+            if reward_cfg.target_reward == 'push_pull':
+                rewards[other_motor(motor)] -= r3
     return rewards['left'], rewards['right']
+
+
+def other_motor(motor):
+    return MOTORS[1 - MOTORS.index(motor)]
 
 
 def route(r_left, r_right, routing='fine'):

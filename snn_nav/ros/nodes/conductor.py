@@ -31,7 +31,7 @@ from std_srvs.srv import Trigger
 
 from sim_node.scenario import load_scenario
 from snn_nav.bags.trial_rebuild import TrialRebuilder
-from snn_nav.experiments.methods import method_config
+from snn_nav.experiments.methods import METHODS, method_config
 from snn_nav.experiments.session import movement_threshold_deg, session_phases, session_result
 from snn_nav.ros.nodes.qos import LATCHED_QOS, STREAM_QOS, subscribe_steps
 from snn_nav.ros.nodes.runtime import BaseNode, Param, main as run_node
@@ -53,7 +53,7 @@ class ConductorNode(BaseNode):
     EXECUTABLE = 'conductor_node'
     ROLE = Role.SIDE            # follows the steps; the loop waits for it only at trial ends
     PARAMETERS = (
-        Param('method', 'S4', 'Q | S1 | S2 | S3 | S4 (picks the controller node)'),
+        Param('method', 'S4', ' | '.join(METHODS) + ' (picks the controller node)'),
         Param('scenario', '1', 'scenario number, name or YAML path (as given to sim_node)'),
         Param('config', '', 'YAML of overrides, as given to the controller (empty: none)'),
         Param('seed', 0, 'session seed (recorded in result.json)'),

@@ -35,7 +35,6 @@ from snn_nav.ros.nodes.qos import LATCHED_QOS, REWARD_READER_QOS, STREAM_QOS, su
 from snn_nav.ros.nodes.runtime import BaseNode, Param, main as run_node
 from snn_nav.seeds import session_streams
 from snn_nav.snn import config
-from snn_nav.snn.agent import SPIKE_GROUP_NAMES
 from snn_nav.snn.rewards import MOTORS
 from snn_nav.wire import messages as m
 from snn_nav.wire.lockstep import RewardPipeline
@@ -171,7 +170,7 @@ class AgentNode(BaseNode):
 
 
 class SNNControllerNode(AgentNode):
-    """The SNN (S1-S4) controller: sensors and /reward in, /cmd_vel out.
+    """The SNN (S1-S4, S3x, S4x) controller: sensors and /reward in, /cmd_vel out.
 
     Pipelined (lockstep.RewardPipeline; the window does not depend on its reward): a
     running step acts and answers /cmd_vel as soon as its sensor parts are complete and
@@ -182,7 +181,7 @@ class SNNControllerNode(AgentNode):
     echo`), so a run nobody watches does not pay for them.
     """
     EXECUTABLE = 'snn_controller_node'
-    PARAMETERS = (Param('method', 'S4', 'SNN preset: S1 | S2 | S3 | S4'),) + COMMON_PARAMETERS
+    PARAMETERS = (Param('method', 'S4', 'SNN preset: ' + ' | '.join(config.SNN_METHODS)),) + COMMON_PARAMETERS
     ALLOWED_METHODS = config.SNN_METHODS       # Q-learning is qlearning_node
 
     def __init__(self):
@@ -222,7 +221,7 @@ class SNNControllerNode(AgentNode):
             self.rates_pub.publish(m.labelled_array_cdr(step.motor_rates_hz, MOTORS))
         if self.spikes_pub.get_subscription_count():
             self.spikes_pub.publish(m.labelled_array_cdr(step.group_spike_counts,
-                                                         SPIKE_GROUP_NAMES))
+                                                         self.agent.spike_group_names))
 
 
 def main(argv=None):

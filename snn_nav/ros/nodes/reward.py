@@ -25,7 +25,8 @@ class RewardNode(BaseNode):
     EXECUTABLE = 'reward_node'
     ROLE = Role.SIDE            # pipelined: a step's reward is due after its command
     PARAMETERS = (
-        Param('method', 'S4', 'SNN preset whose reward settings apply: S1 | S2 | S3 | S4'),
+        Param('method', 'S4', 'SNN preset whose reward settings apply: '
+              + ' | '.join(config.SNN_METHODS)),
         Param('config', '', 'YAML of overrides of the preset (empty: none)'),
         Param('added_latency_s', 0.0, 'wait this long before each reward (fault injection: '
               'lockstep must not depend on timing)'),
