@@ -76,3 +76,19 @@ def test_bad_scenario_is_named_before_any_run(tmp_path, capsys):
                  '--out', str(tmp_path / 'out')]) == 2
     assert 'nowhere.yaml' in capsys.readouterr().err
     assert not (tmp_path / 'out').exists()
+
+
+def test_the_papers_orderings_are_checked_on_each_kind_of_row():
+    def row(method, sr):
+        return {'method': method, 'scenario': 1, 'sr_testing': sr}
+    summary = [row('Q', 0.5), row('S1', 0.6), row('S2', 0.7), row('S3', 0.5), row('S4', 0.65),
+               row('S3x', 0.9), row('S4x', 0.9)]
+    checks = {(kind, claim): (holds, failed)
+              for kind, claim, _, holds, failed in reproduce.ordering_checks(summary)}
+    assert checks['faithful', 'every SNN beats Q-learning'] == (False, 'S3 50% vs Q 50%')
+    assert checks['faithful', 'M-RM >= A-RM (S2 >= S1, S4 >= S3)'] == (True, '')
+    assert checks['faithful', 'S4 >= every other SNN'] == (False, 'S4 65% vs S2 70%')
+    assert checks['extended', 'M-RM >= A-RM (S4x >= S3x)'] == (True, '')   # a tie holds
+    assert checks['extended', 'S4x beats S4 (the extension helps)'] == (True, '')
+    only_paper = reproduce.ordering_checks(summary[:5])     # no extended rows: not checked
+    assert {kind for kind, *_ in only_paper} == {'faithful'}

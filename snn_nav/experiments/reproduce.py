@@ -34,13 +34,14 @@ METHOD_LABELS = {'Q': 'Q-learning', 'S1': 'S1: A-RM', 'S2': 'S2: M-RM',
                  'S4x': 'S4x: S4 + goal seeking (extended)'}
 # The paper's claims on its rows (Tables III-V), checked on the faithful and on the
 # extended rows: (kind, claim, [(better, worse), ...]) by mean testing SR.
+# 'beats' is strict, '>=' is not.
 ORDERINGS = (
     ('faithful', 'every SNN beats Q-learning', [(m, 'Q') for m in ('S1', 'S2', 'S3', 'S4')]),
     ('faithful', 'M-RM >= A-RM (S2 >= S1, S4 >= S3)', [('S2', 'S1'), ('S4', 'S3')]),
     ('faithful', 'S4 >= every other SNN', [('S4', m) for m in ('S1', 'S2', 'S3')]),
     ('extended', 'every extended SNN beats Q-learning', [(m, 'Q') for m in EXTENDED_METHODS]),
     ('extended', 'M-RM >= A-RM (S4x >= S3x)', [('S4x', 'S3x')]),
-    ('extended', 'S4x >= S4 (the extension helps)', [('S4x', 'S4')]),
+    ('extended', 'S4x beats S4 (the extension helps)', [('S4x', 'S4')]),
 )
 # --quick: a smoke-sized grid (two seeds, a few trials) that still runs every code path.
 QUICK = {'seeds': 2, 'n_learn': 2, 'n_test': 1}
@@ -129,8 +130,9 @@ def ordering_checks(summary):
         for kind, claim, pairs in ORDERINGS:
             pairs = [(a, b) for a, b in pairs if sr.get(a) is not None and sr.get(b) is not None]
             if pairs:
-                failed = [f'{a} {100 * sr[a]:.0f}% < {b} {100 * sr[b]:.0f}%'
-                          for a, b in pairs if sr[a] < sr[b]]
+                strict = 'beats' in claim
+                failed = [f'{a} {100 * sr[a]:.0f}% vs {b} {100 * sr[b]:.0f}%'
+                          for a, b in pairs if sr[a] < sr[b] or (strict and sr[a] == sr[b])]
                 checks.append((kind, claim, scenario, not failed, '; '.join(failed)))
     return checks
 
@@ -154,11 +156,12 @@ def table_markdown(summary, command, wall_s):
                   '| method | seeds | SR-learn | (paper) | SR-test | (paper) | SR-test per seed '
                   '(min / median / max) | N_mv test | (paper) | N_mv learn |',
                   '|---|---|---|---|---|---|---|---|---|---|']
-        rows = [r for r in summary if r['scenario'] == scenario]
-        for row in rows:
-            if row['method'] in EXTENDED_METHODS and 'variant' not in row and \
-                    row is next(r for r in rows if r['method'] in EXTENDED_METHODS):
+        extended_started = False
+        for row in (r for r in summary if r['scenario'] == scenario):
+            if 'variant' not in row and row['method'] in EXTENDED_METHODS and \
+                    not extended_started:
                 lines.append('| *extended, beyond the paper* | | | | | | | | | |')
+                extended_started = True
             paper = None if 'variant' in row else PAPER.get((row['method'], scenario))
             paper_cells = ([f'{paper[0]}%', f'{paper[1]}%', f'{paper[2]}'] if paper
                            else ['-', '-', '-'])
