@@ -70,8 +70,8 @@ def _add_reproduce(sub):
     rep.add_argument('--quick', action='store_true', help='smoke size, for tests')
     rep.add_argument('--figures', action='store_true', help='per-run figures too')
     rep.add_argument('--ablation', choices=('routing', 'k', 'goal_seeking'),
-                     help='run an ablation instead (goal_seeking: S4x with each of its '
-                          'departures from the paper undone, one at a time, and S4)')
+                     help='run an ablation instead (goal_seeking: S4, S4 with each '
+                          'departure of S4x alone, S4x with each undone, S4x)')
     rep.add_argument('--scheduler', help='Dask scheduler address (default: local process pool)')
     rep.set_defaults(handler=_handler('snn_nav.experiments.reproduce:cli_reproduce'))
 

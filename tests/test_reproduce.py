@@ -92,3 +92,21 @@ def test_the_papers_orderings_are_checked_on_each_kind_of_row():
     assert checks['extended', 'S4x beats S4 (the extension helps)'] == (True, '')
     only_paper = reproduce.ordering_checks(summary[:5])     # no extended rows: not checked
     assert {kind for kind, *_ in only_paper} == {'faithful'}
+
+
+def test_the_goal_seeking_ablation_moves_one_departure_at_a_time():
+    from snn_nav.experiments.methods import method_config
+    from snn_nav.snn.config import to_dict
+
+    def flat(cfg):
+        return {f'{section}.{name}': value for section, values in to_dict(cfg).items()
+                if isinstance(values, dict) for name, value in values.items()}
+    variants = reproduce.ABLATIONS['goal_seeking']
+    assert [label for label, _, _ in variants][::len(variants) - 1] == ['S4', 'S4x']
+    for label, method, overrides in variants[1:-1]:
+        changed = {path for path, value in flat(method_config(method, overrides)).items()
+                   if value != flat(method_config(method))[path]}
+        assert changed == set(overrides), label
+    added = {next(iter(o)) for label, _, o in variants if label.startswith('S4 + ')}
+    removed = {next(iter(o)) for label, _, o in variants if label.startswith('S4x - ')}
+    assert added == removed and len(added) == 6

@@ -47,26 +47,30 @@ ORDERINGS = (
 QUICK = {'seeds': 2, 'n_learn': 2, 'n_test': 1}
 
 
-def leave_one_out(method='S4x', base='S4', layer='goal_seeking'):
-    """`method`, then `method` with each field of preset layer `layer` put back to the
-    paper's value (its default) one at a time, then the paper's preset `base`."""
+def goal_seeking_ablation(method='S4x', base='S4', layer='goal_seeking'):
+    """The paper's preset `base`; `base` with each field of preset layer `layer` alone;
+    `method` (base + layer) with each field put back to the paper's value (its default);
+    `method` itself: what each departure does alone, and what the others lose without it."""
     defaults = config.to_dict(config.SNNConfig())
-    variants = [(method, method, None)]
-    for section, values in config.preset_layers(layer)[-1].items():
-        for name in values:
-            path = f'{section}.{name}'
-            variants.append((f'{method}, paper {path}', method, {path: defaults[section][name]}))
-    return variants + [(base, base, None)]
+    fields = [(section, name) for section, values in config.preset_layers(layer)[-1].items()
+              for name in values]
+    extended = config.to_dict(config.snn_config(method))
+    return ([(base, base, None)]
+            + [(f'{base} + {section}.{name}', base,
+                {f'{section}.{name}': extended[section][name]}) for section, name in fields]
+            + [(f'{method} - {section}.{name}', method,
+                {f'{section}.{name}': defaults[section][name]}) for section, name in fields]
+            + [(method, method, None)])
 
 
 # Ablations: (label, method, overrides) variants of S3 (A rule) and S4 (M rule), and the
-# extension's leave-one-out.
+# extension's departures one by one.
 ABLATIONS = {
     'routing': [(f'{method} routing={routing}', method, {'reward': {'routing': routing}})
                 for method in ('S3', 'S4') for routing in ('fine', 'global')],
     'k': [(f'{method} k={k}', method, {'reward': {'k': k}})
           for method in ('S3', 'S4') for k in (0.0, 0.3, 0.8, 1.3, 1.8)],
-    'goal_seeking': leave_one_out(),
+    'goal_seeking': goal_seeking_ablation(),
 }
 SUMMARY_KEYS = ('sr_learning', 'sr_testing', 'nmv_learning', 'nmv_testing')
 
