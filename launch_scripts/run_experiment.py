@@ -6,7 +6,7 @@
                     [--controller-cpu CPU] [--thread-scheduling inherit|loop_roles]
 
 Writes DIR/result.json (the same as `snn-nav run`) and DIR/agent.npz; exits non-zero,
-naming the node, if any node dies. See snn_nav/ros/launch.py and README "Running over ROS 2".
+naming the node, if any node dies. See snn_nav/ros/launch.py and docs/ros.md.
 """
 import sys
 

@@ -47,7 +47,7 @@ def steps_of(probe):
 
 def stop_cleanly(processes):
     """Ctrl-C each process in turn, as the launcher does (nodes stopped together can
-    deadlock in Fast DDS: DEVELOPERS.md); each must exit 0 without a traceback."""
+    deadlock in Fast DDS: CONTRIBUTING.md); each must exit 0 without a traceback."""
     for process in processes:
         process.send_signal(signal.SIGINT)
         _, stderr = process.communicate(timeout=15)

@@ -113,7 +113,7 @@ class DaskCluster:
             raise SweepError(
                 f'cannot reach the Dask scheduler at {address!r} within '
                 f'{CONNECT_TIMEOUT_S} s ({error}); start one with `dask scheduler` '
-                f'(see README "Scaling out") or leave out --scheduler to run locally') from None
+                f'(see docs/scaling.md) or leave out --scheduler to run locally') from None
         if not self.client.scheduler_info()['workers']:
             print(f'sweep: the scheduler at {address} has no workers yet; runs wait '
                   f'for `dask worker {address}`', file=sys.stderr)

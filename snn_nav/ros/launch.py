@@ -123,7 +123,7 @@ def stop(processes, names):
     code} of those that were still running.
 
     One at a time because a Fast DDS 2.14 participant destroyed while it handles another
-    participant's goodbye can deadlock (DEVELOPERS.md): stopped together, two nodes
+    participant's goodbye can deadlock (CONTRIBUTING.md): stopped together, two nodes
     would each destroy theirs while the other's goodbye comes in.
     """
     codes = {}
