@@ -68,3 +68,23 @@ def test_every_synapse_gets_its_motors_reward_with_the_sign_of_its_path(method):
     used = (set(np.unique(layout.group_ih)) | set(np.unique(layout.group_ho))) - {NO_GROUP}
     names = {GROUP_NAMES[g] for g in used}
     assert any('hidI' in name for name in names) == (method == 'S4')   # reference: no hid_I
+
+
+def test_mirrored_initial_weights_give_the_right_half_the_left_halfs_weights_mirrored():
+    from snn_nav.snn.config import snn_config
+    from snn_nav.snn.network import mirror_inputs
+    cfg = snn_config('S4x')
+    layout = build_layout(cfg.network)
+    mirror = mirror_inputs(cfg.network, layout)
+    # us_right (group 0) <-> us_left (4), diagonals 1 <-> 3, front 2 and distance 5 are
+    # their own mirror images, target_right (6) <-> target_left (7); place kept.
+    assert [int(layout.input_group[mirror[30 * g + 7]]) for g in range(8)] == \
+        [4, 3, 2, 1, 0, 5, 7, 6]
+    assert all(mirror[30 * g + 7] % 30 == 7 for g in range(8))
+    m_ih, m_ho = initial_magnitudes(layout, np.random.default_rng(0), mirror)
+    left, right = layout.hidden_motor == 0, layout.hidden_motor == 1
+    np.testing.assert_array_equal(m_ih[:, right], m_ih[mirror][:, left])
+    np.testing.assert_array_equal(m_ho[right, 1], m_ho[left, 0])
+    assert np.all(m_ih <= layout.bound_ih_mv) and np.all(m_ho <= layout.bound_ho_mv)
+    assert len(np.unique(m_ih[:, left])) == m_ih[:, left].size     # the left half drawn
+    assert np.all(m_ho[layout.bound_ho_mv == 0] == 0)

@@ -20,7 +20,7 @@ from snn_nav.seeds import rng_from_state_json, rng_state_json
 from snn_nav.snn import config as config_module
 from snn_nav.snn.encoding import group_frequencies_hz, input_groups
 from snn_nav.snn.lif import LIFConstants, simulate_window
-from snn_nav.snn.network import build_layout, initial_magnitudes, weight_groups
+from snn_nav.snn.network import build_layout, initial_magnitudes, mirror_inputs, weight_groups
 from snn_nav.snn.plasticity import EligibilityWorkspace, RewardedProjection, TraceConstants, \
     eligibility_window, remaining_integral
 from snn_nav.snn.poisson import poisson_spikes
@@ -81,7 +81,9 @@ class SNNAgent:
         self.layout = build_layout(cfg.network)
         self.lif = LIFConstants(cfg.neuron, cfg.simulation.dt_ms)
         self.traces = TraceConstants(cfg.plasticity, cfg.simulation.dt_ms)
-        self.m_ih, self.m_ho = initial_magnitudes(self.layout, rng) if magnitudes is None \
+        mirror = (mirror_inputs(cfg.network, self.layout)
+                  if cfg.network.initial_weights == 'mirrored' else None)
+        self.m_ih, self.m_ho = initial_magnitudes(self.layout, rng, mirror) if magnitudes is None \
             else magnitudes
         layout = self.layout
         self.projections = (

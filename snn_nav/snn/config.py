@@ -63,12 +63,17 @@ class NetworkConfig:
     # 'bearing_pair': two groups, target on the right / on the left, each at the top
     # rate times min(|bearing|, 90 deg) / 90 deg on its side, silent on the other.
     target_code: str = 'region_rate'
+    # 'independent': every initial weight drawn on its own (Table I); 'mirrored': the
+    # right half's weights those of the left half from the mirrored inputs, so the
+    # untrained robot has no handedness to unlearn (model.md section 10.1).
+    initial_weights: str = 'independent'
 
     def __post_init__(self):
         one_of(self.hidden, ('reference', 'proposed'), 'NetworkConfig.hidden')
         one_of(self.frequency_table, ('reference', 'proposed'), 'NetworkConfig.frequency_table')
         one_of(self.ultrasonic_code, ('clearance', 'proximity'), 'NetworkConfig.ultrasonic_code')
         one_of(self.target_code, ('region_rate', 'bearing_pair'), 'NetworkConfig.target_code')
+        one_of(self.initial_weights, ('independent', 'mirrored'), 'NetworkConfig.initial_weights')
         one_of(self.reduced_bound_synapses, ('onto_hidden_I', 'onto_hidden_E', 'none'),
                 'NetworkConfig.reduced_bound_synapses')
         _positive(self, ('n_input_e_per_group', 'n_input_i_per_group', 'w_max_mv',

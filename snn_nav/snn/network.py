@@ -83,10 +83,39 @@ def build_layout(network_cfg):
     return Layout(*arrays)
 
 
-def initial_magnitudes(layout, rng):
-    """Table I's initial |w|: uniform in [0, bound] for every synapse (ih, then ho draws)."""
-    m_ih = rng.uniform(0.0, 1.0, layout.bound_ih_mv.shape) * layout.bound_ih_mv
-    m_ho = rng.uniform(0.0, 1.0, layout.bound_ho_mv.shape) * layout.bound_ho_mv
+MIRROR_GROUPS = {'us_right': 'us_left', 'us_right_diag': 'us_left_diag',
+                 'target_right': 'target_left'}
+MIRROR_GROUPS.update({left: right for right, left in MIRROR_GROUPS.items()})
+
+
+def mirror_inputs(network_cfg, layout):
+    """Each input neuron's mirror image across the heading: the neuron at the same place
+    in the group of the other side (itself in the front, distance and angle groups)."""
+    names = input_groups(network_cfg)
+    group_of = np.array([names.index(MIRROR_GROUPS.get(name, name)) for name in names])
+    size = layout.n_input // len(names)
+    neuron = np.arange(layout.n_input)
+    return group_of[layout.input_group] * size + neuron % size
+
+
+def initial_magnitudes(layout, rng, mirror_input=None):
+    """Table I's initial |w|: uniform in [0, bound] for every synapse (ih, then ho draws).
+
+    With mirror_input (each input neuron's mirror image: left beams for right ones),
+    only the left half's synapses are drawn and the right half gets the same weights
+    from the mirrored inputs: an untrained network with no handedness.
+    """
+    if mirror_input is None:
+        m_ih = rng.uniform(0.0, 1.0, layout.bound_ih_mv.shape) * layout.bound_ih_mv
+        m_ho = rng.uniform(0.0, 1.0, layout.bound_ho_mv.shape) * layout.bound_ho_mv
+        return m_ih, m_ho
+    left, right = layout.hidden_motor == 0, layout.hidden_motor == 1
+    m_ih, m_ho = np.zeros(layout.bound_ih_mv.shape), np.zeros(layout.bound_ho_mv.shape)
+    m_ih[:, left] = rng.uniform(0.0, 1.0, (layout.n_input, left.sum())) * \
+        layout.bound_ih_mv[:, left]
+    m_ih[:, right] = m_ih[mirror_input][:, left]
+    m_ho[left, 0] = rng.uniform(0.0, 1.0, left.sum()) * layout.bound_ho_mv[left, 0]
+    m_ho[right, 1] = m_ho[left, 0]
     return m_ih, m_ho
 
 
