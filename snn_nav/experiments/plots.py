@@ -217,7 +217,7 @@ def probe_spread(documents, path, title):
     ax.set_ylabel('theta (deg), > 0 turns right')
     ax.set_ylim(-95, 95)
     ax.set_title(title, fontsize=10)
-    ax.legend(fontsize=7, ncol=len(documents), loc='upper center')
+    ax.legend(fontsize=8, loc='center left', bbox_to_anchor=(1.0, 0.5), markerscale=1.5)
     figure.tight_layout()
     figure.savefig(path, dpi=100)
     plt.close(figure)

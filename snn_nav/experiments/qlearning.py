@@ -26,7 +26,7 @@ ACTIONS_DEG = (0.0, -30.0, 30.0)     # theta of each action (> 0 turns right)
 class QLearningConfig:
     """Q-learning's parameters; its rewards use model.md section 5's distances and end rewards."""
     # Tuned on seed 1000, scenario 2 over alpha {0.1, 0.3} x discount {0.9, 0.99}
-    # (model.md section 8's 0.1 / 0.9: 25% testing SR; 0.3 / 0.99: 82%; README "Results").
+    # (model.md section 8's 0.1 / 0.9: 25% testing SR; 0.3 / 0.99: 82%; docs/results.md).
     alpha: float = 0.3            # learning rate (model.md section 8 Choice, tuned)
     discount: float = 0.99        # discount factor (model.md section 8 Choice, tuned)
     epsilon: float = 0.3          # exploration while learning (paper V-C, fixed)

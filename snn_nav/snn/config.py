@@ -35,6 +35,13 @@ def one_of(value, choices, where):
     _require(value in choices, where, f'must be one of {choices}, got {value!r}')
 
 
+def _choices(obj, allowed):
+    """A ConfigError naming the field unless each field of `allowed` holds one of its
+    values ({field name: allowed values})."""
+    for name, values in allowed.items():
+        one_of(getattr(obj, name), values, f'{type(obj).__name__}.{name}')
+
+
 def _positive(obj, names):
     for name in names:
         value = getattr(obj, name)
@@ -69,13 +76,12 @@ class NetworkConfig:
     initial_weights: str = 'independent'
 
     def __post_init__(self):
-        one_of(self.hidden, ('reference', 'proposed'), 'NetworkConfig.hidden')
-        one_of(self.frequency_table, ('reference', 'proposed'), 'NetworkConfig.frequency_table')
-        one_of(self.ultrasonic_code, ('clearance', 'proximity'), 'NetworkConfig.ultrasonic_code')
-        one_of(self.target_code, ('region_rate', 'bearing_pair'), 'NetworkConfig.target_code')
-        one_of(self.initial_weights, ('independent', 'mirrored'), 'NetworkConfig.initial_weights')
-        one_of(self.reduced_bound_synapses, ('onto_hidden_I', 'onto_hidden_E', 'none'),
-                'NetworkConfig.reduced_bound_synapses')
+        _choices(self, {'hidden': ('reference', 'proposed'),
+                        'frequency_table': ('reference', 'proposed'),
+                        'ultrasonic_code': ('clearance', 'proximity'),
+                        'target_code': ('region_rate', 'bearing_pair'),
+                        'initial_weights': ('independent', 'mirrored'),
+                        'reduced_bound_synapses': ('onto_hidden_I', 'onto_hidden_E', 'none')})
         _positive(self, ('n_input_e_per_group', 'n_input_i_per_group', 'w_max_mv',
                          'reduced_bound_mv'))
         _require(self.w_min_mv < 0, 'NetworkConfig.w_min_mv', f'must be < 0, got {self.w_min_mv}')
@@ -127,7 +133,7 @@ class PlasticityConfig:
     tau_z_ms: float = 25.0             # Florian's eligibility time constant (model.md section 4 Choice)
     # model.md section 4's 2e-5 moves the median weight 0.13% per |r| = 1 step here too (its
     # calibration), but drove one motor to its bound and the robot into endless circles.
-    # Tuned (S4, seeds 1000-1003, scenarios 1-3, README "Results"): 2e-6..4e-6 learn best.
+    # Tuned (S4, seeds 1000-1003, scenarios 1-3, docs/results.md): 2e-6..4e-6 learn best.
     gamma_multiplicative: float = 3e-6
     # Tuned like gamma_M (S3, seeds 1000-1002, scenarios 1 and 3): 1.25e-5..2.5e-5 learn
     # best; 5e-5 (gamma_M x 2.5 mV at model.md section 4's starting gamma_M) sends the robot into circles.
@@ -138,7 +144,7 @@ class PlasticityConfig:
     reward_baseline_tau_steps: float = 0.0
 
     def __post_init__(self):
-        one_of(self.rule, ('additive', 'multiplicative'), 'PlasticityConfig.rule')
+        _choices(self, {'rule': ('additive', 'multiplicative')})
         _require(self.reward_baseline_tau_steps == 0 or self.reward_baseline_tau_steps >= 1,
                  'PlasticityConfig.reward_baseline_tau_steps',
                  f'must be 0 (off) or >= 1 control step, got {self.reward_baseline_tau_steps}')
@@ -178,11 +184,10 @@ class RewardConfig:
     target_reward_range: str = 'within_d_tar'
 
     def __post_init__(self):
-        one_of(self.routing, ('fine', 'global'), 'RewardConfig.routing')
-        one_of(self.side_rule, ('nearest_reading', 'nearest_interval'), 'RewardConfig.side_rule')
-        one_of(self.target_reward, ('one_sided', 'push_pull'), 'RewardConfig.target_reward')
-        one_of(self.target_reward_range, ('within_d_tar', 'everywhere'),
-               'RewardConfig.target_reward_range')
+        _choices(self, {'routing': ('fine', 'global'),
+                        'side_rule': ('nearest_reading', 'nearest_interval'),
+                        'target_reward': ('one_sided', 'push_pull'),
+                        'target_reward_range': ('within_d_tar', 'everywhere')})
         _positive(self, ('d_safe_px', 'd_tar_px'))
 
 

@@ -2,7 +2,7 @@
 network: {hidden: proposed, frequency_table: proposed, reduced_bound_synapses: onto_hidden_I}
 plasticity:
   rule: multiplicative
-  # tau_z tuned with tau_m below (seeds 1000-1011, scenarios 1-3, README "Results"): a
+  # tau_z tuned with tau_m below (seeds 1000-1011, scenarios 1-3, docs/results.md): a
   # longer eligibility trace lets M-RM-STDP credit the window's early spikes; 25 -> 50 ms.
   tau_z_ms: 50.0
 neuron:
