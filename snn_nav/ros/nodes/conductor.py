@@ -85,7 +85,7 @@ class ConductorNode(BaseNode):
         self.started = False
         self.resumed_ns = None
         self.session_wall_s = 0.0      # from resuming trial 1 to the last outcome
-        self.report = ''               # the last trial's line for the log
+        self.report = ''               # the line for the log of the trial just ended
         subscribe_steps(self, m.TRIAL_RECORD_PARTS, self.on_step, lambda part: STREAM_QOS)
         self.create_subscription(UInt32, f'/{self.controller}/trials_ended',
                                  self._on_trials_ended, LATCHED_QOS)
@@ -191,14 +191,8 @@ class ConductorNode(BaseNode):
             self._start_next_trial()                 # reported once the sim has reset
             return
         self.session_wall_s = (time.perf_counter_ns() - self.resumed_ns) / 1e9
-        self._report_trial()
-        self._finish_when_closed()
-
-    def _report_trial(self, _reset=None):
-        """Log the trial just ended. An info line costs ~0.6 ms (rclpy looks up its
-        caller's source), so between trials it waits until the sim has begun the next
-        one, while the controller acts on its first step."""
         self.get_logger().info(self.report)
+        self._finish_when_closed()
 
     def _start_next_trial(self):
         _, schedule, learning = self.plan[len(self.trials)]
@@ -224,7 +218,13 @@ class ConductorNode(BaseNode):
         if future is not None:
             self._checked_set(future)
         self.publish_state(len(self.trials) + 1)
-        self.reset_client.call_async(Trigger.Request()).add_done_callback(self._report_trial)
+        # An info line costs ~0.6 ms (rclpy looks up its caller's source), so the trial
+        # just ended is logged once the sim has begun the next one, while the controller
+        # acts on its first step; that next one may end before the sim's answer is
+        # handled, so its line is taken now.
+        report = self.report
+        self.reset_client.call_async(Trigger.Request()).add_done_callback(
+            lambda _reset: self.get_logger().info(report))
 
     def publish_state(self, trial):
         phase, _, _ = self.plan[trial - 1]

@@ -12,7 +12,6 @@ in the bag, so a conductor can start a run only once the bag holds its first ste
 Usage: recorder_node [--output FILE.mcap] [--topics T ...] [--ros-args -p name:=value ...]
 """
 import argparse
-import signal
 import sys
 from functools import partial
 
@@ -28,7 +27,7 @@ from std_msgs.msg import String
 from snn_nav.bags.schema import SchemaError, message_class
 from snn_nav.bags.writer import BagWriteError, BagWriter, offered_qos
 from snn_nav.ros.nodes.qos import LATCHED_QOS
-from snn_nav.ros.nodes.runtime import THREAD_SCHEDULING, Param
+from snn_nav.ros.nodes.runtime import THREAD_SCHEDULING, Param, stop_requests
 from snn_nav.ros.scheduling import Role, check_thread_scheduling, schedule_threads, thread_ids
 from snn_nav.wire import messages as m
 from snn_nav.wire.message_time import MessageClock
@@ -188,9 +187,7 @@ def main(argv=None):
     overrides = parse_arguments(argv)
     # Our own SIGINT/SIGTERM handling: rclpy's would shut the context down before the
     # bag is closed, and closing it must still be able to log.
-    stop = []
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, lambda number, frame: stop.append(number))
+    stop = stop_requests()
     threads = thread_ids()
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     try:

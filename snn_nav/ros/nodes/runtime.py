@@ -6,8 +6,14 @@ so `--help` lists exactly what `--ros-args -p name:=value` or `--params-file FIL
 can set. The loop is `EventsExecutor.spin_once` (its `spin()` hangs in these wheels).
 A node changes its threads' scheduling only when its `thread_scheduling` parameter
 asks, as its ROLE in the loop says (`scheduling`).
+
+SIGINT and SIGTERM end the loop between callbacks (`stop_requests`), and only then is
+the context shut down. rclpy's own handlers shut it down at once, from the signal:
+a callback still running then fails in its next publish ("publisher's context is
+invalid") and the executor logs it as a fatal error with a traceback.
 """
 import argparse
+import signal
 import sys
 from typing import NamedTuple
 
@@ -16,6 +22,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 from snn_nav.ros.scheduling import INHERIT, Role, schedule_threads, thread_ids
 
@@ -74,12 +81,14 @@ def _help_parser(prog, description, params):
                + '\n'.join(lines))
 
 
-def _caused_by_interrupt(error):
-    while error is not None:
-        if isinstance(error, KeyboardInterrupt):
-            return True
-        error = error.__cause__ or error.__context__
-    return False
+def stop_requests():
+    """A list that SIGINT and SIGTERM append their number to, from now on: a loop that
+    checks it between callbacks stops with the context still valid (init rclpy with
+    SignalHandlerOptions.NO)."""
+    received = []
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda number, frame: received.append(number))
+    return received
 
 
 def main(node_class, argv=None):
@@ -88,23 +97,20 @@ def main(node_class, argv=None):
     user_args = argv[1:argv.index('--ros-args')] if '--ros-args' in argv else argv[1:]
     _help_parser(node_class.EXECUTABLE, node_class.__doc__.strip().splitlines()[0],
                  node_class.PARAMETERS + RUNTIME_PARAMETERS).parse_args(user_args)
+    stop = stop_requests()
     node = None
     try:
         threads = thread_ids()
-        rclpy.init(args=argv)
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
         node = node_class()
         schedule_threads(node.params['thread_scheduling'], node_class.ROLE,
                          thread_ids() - threads)
         executor = EventsExecutor()
         executor.add_node(node)
-        while rclpy.ok() and not node.finished:
+        while not stop and rclpy.ok() and not node.finished:
             executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
         return node.exit_code
-    except (KeyboardInterrupt, ExternalShutdownException):
-        return 0
-    except SystemError as error:               # Ctrl-C inside a numba call surfaces so
-        if not _caused_by_interrupt(error):
-            raise
+    except ExternalShutdownException:
         return 0
     except ValueError as error:
         print(f'{node_class.EXECUTABLE}: {error}', file=sys.stderr)
