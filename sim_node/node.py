@@ -4,7 +4,10 @@ Each step k (every new observation, the first of a trial included) is stamped
 k * control_period_s of sim time and published as /ultrasonic, /target/distance,
 /target/angle, /odom (pose, and the motion that led there), /clock and /trial/outcome
 (a stamped DiagnosticArray: outcome, trial, step). /scenario/map holds the scenario
-YAML, latched.
+YAML, latched. For a viewer (Foxglove, RViz; fixed frame `odom`, wire.markers):
+/scenario/markers, latched, draws the arena; each step, /trial/path (the trial's path
+so far) and /robot/markers (the robot and its beams), built only while someone
+subscribes, after the step's own messages.
 
 lockstep: the world advances one step per /cmd_vel, as fast as the controller
 answers. Until a command comes, the current step is republished (same stamp) every
@@ -26,21 +29,23 @@ from pathlib import Path
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist, Vector3Stamped
-from nav_msgs.msg import Odometry
+from nav_msgs.msg import Odometry, Path as PathMessage
 from rcl_interfaces.msg import SetParametersResult
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import LaserScan, Range
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
+from visualization_msgs.msg import MarkerArray
 
 from sim_node.observation import PX_PER_M
 from sim_node.scenario import SCHEDULES, load_scenario
 from sim_node.world import STEP_LIMIT, Outcome, World
-from snn_nav.ros.nodes.qos import LATCHED_QOS, STREAM_QOS
+from snn_nav.ros.nodes.qos import LATCHED_QOS, STREAM_QOS, VIEW_QOS
 from snn_nav.ros.nodes.runtime import BaseNode, Param, main as run_node
 from snn_nav.ros.scheduling import Role
 from snn_nav.seeds import stream
 from snn_nav.wire import messages as m
+from snn_nav.wire.markers import RobotMarkers, TrialPath, scenario_markers_cdr
 
 MODES = ('lockstep', 'realtime')
 
@@ -84,6 +89,9 @@ class SimNode(BaseNode):
         self.held_theta_deg = None    # lockstep: a command received while paused
         self.latest_command = None    # realtime: (theta_deg, wall time ns)
         self._current = ()            # the messages of the current step, for republishing
+        self._view = None             # (stamp_ns, Observation) of the current step
+        self.path = TrialPath()
+        self.robot_markers = RobotMarkers(self.scenario.robot_radius_px)
 
         self.pub = {topic: self.create_publisher(kind, topic, STREAM_QOS) for topic, kind in (
             (m.ULTRASONIC, LaserScan), (m.TARGET_DISTANCE, Range),
@@ -92,6 +100,10 @@ class SimNode(BaseNode):
         self.clock_pub = self.create_publisher(Clock, m.CLOCK, STREAM_QOS)
         map_pub = self.create_publisher(String, m.SCENARIO_MAP, LATCHED_QOS)
         map_pub.publish(m.text_cdr(Path(self.scenario.source).read_text()))
+        markers_pub = self.create_publisher(MarkerArray, m.SCENARIO_MARKERS, LATCHED_QOS)
+        markers_pub.publish(scenario_markers_cdr(self.scenario))
+        self.path_pub = self.create_publisher(PathMessage, m.TRIAL_PATH, VIEW_QOS)
+        self.robot_pub = self.create_publisher(MarkerArray, m.ROBOT_MARKERS, VIEW_QOS)
         self.create_subscription(Twist, m.CMD_VEL, self._on_command, STREAM_QOS, raw=True)
         self.create_service(Trigger, m.RESET_SERVICE, self._on_reset)
         self.add_on_set_parameters_callback(self._validate_parameters)
@@ -130,6 +142,7 @@ class SimNode(BaseNode):
         self.trial += 1
         self.latest_command = None
         self.held_theta_deg = None
+        self.path.begin()
         self.publish_step(self.world.reset(self.params['start_schedule']), Outcome.RUNNING, 0.0)
 
     def advance(self, theta_deg):
@@ -163,14 +176,27 @@ class SimNode(BaseNode):
         self.pub[m.ODOM].publish(odom)
         self._current += ((m.ODOM, odom),)
         self.clock_pub.publish(m.clock_cdr(stamp_ns))
+        self.path.add(self.world.pose, stamp_ns)
+        self._view = (stamp_ns, obs)
+        self._publish_view()
 
     def _publish_current(self):
         for topic, msg in self._current:
             self.pub[topic].publish(msg)
 
+    def _publish_view(self):
+        """The trial's path and the robot, for whoever draws them."""
+        stamp_ns, obs = self._view
+        if self.path_pub.get_subscription_count():
+            self.path_pub.publish(self.path.cdr(stamp_ns))
+        if self.robot_pub.get_subscription_count():
+            self.robot_pub.publish(self.robot_markers.cdr(self.world.pose, obs.ranges_px,
+                                                          stamp_ns))
+
     def _republish(self):
         if self.awaiting_command:
             self._publish_current()
+            self._publish_view()
 
     # --- inputs -------------------------------------------------------------------------
     def _on_command(self, data):

@@ -18,6 +18,23 @@ BEAM_DIRECTIONS = tuple((math.cos(math.radians(b)), math.sin(math.radians(b)))
                         for b in ULTRASONIC_BEARINGS_DEG)
 
 
+def beam_directions(heading_rad):
+    """Unit vectors of the beams in the arena's frame, right to left, for this heading."""
+    cos_h, sin_h = math.cos(heading_rad), math.sin(heading_rad)
+    return [(cos_h * ahead - sin_h * left, sin_h * ahead + cos_h * left)
+            for ahead, left in BEAM_DIRECTIONS]
+
+
+def beam_segments_px(x_px, y_px, heading_rad, ranges_px, robot_radius_px):
+    """Each beam as it was read, right to left: ((x, y) on the rim, (x, y) where it
+    echoed, or where its range ends if it did not)."""
+    segments = []
+    for (dx, dy), range_px in zip(beam_directions(heading_rad), ranges_px):
+        rim = (x_px + robot_radius_px * dx, y_px + robot_radius_px * dy)
+        segments.append((rim, (rim[0] + range_px * dx, rim[1] + range_px * dy)))
+    return segments
+
+
 def wrap_angle_rad(angle_rad):
     """The same angle in (-pi, pi]."""
     wrapped = math.remainder(angle_rad, 2.0 * math.pi)
@@ -38,10 +55,8 @@ class Sensors:
     def ranges_px(self, x_px, y_px, heading_rad):
         """Free distance along each beam from the rim, right to left; range_px if no echo."""
         rim_px, reach_px = self.robot_radius_px, self.robot_radius_px + self.range_px
-        cos_h, sin_h = math.cos(heading_rad), math.sin(heading_rad)
         ranges = []
-        for ahead, left in BEAM_DIRECTIONS:
-            dx, dy = cos_h * ahead - sin_h * left, sin_h * ahead + cos_h * left
+        for dx, dy in beam_directions(heading_rad):
             hit = self._segment_query_first((x_px + rim_px * dx, y_px + rim_px * dy),
                                             (x_px + reach_px * dx, y_px + reach_px * dy),
                                             0.0, RAY_FILTER)

@@ -159,6 +159,7 @@ def test_odometry_reads_back_as_pose_in_px_and_yaw_rate(position_px, theta_deg, 
                                 odom.pose.pose.position.y * 100.0)
     assert back.angular_z == odom.twist.twist.angular.z
     assert m.theta_from_angular_z(back.angular_z, 0.5) == pytest.approx(theta_deg)
+    assert back.heading_rad == pytest.approx(0.3)
 
 
 def test_odometry_pose_in_metres_and_yaw_quaternion():

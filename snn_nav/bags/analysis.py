@@ -32,6 +32,9 @@ from snn_nav.snn.rewards import GROUP_NAMES, MOTORS
 from snn_nav.wire import messages as m
 
 NS_PER_S = 1e9
+# What an analysis reads of a bag (a viewer's /trial/path alone can outweigh the rest).
+ANALYSED_TOPICS = (m.SCENARIO_MAP, m.TRIAL_STATE, m.ODOM, m.TRIAL_OUTCOME, m.REWARD,
+                   m.MOTOR_RATES)
 
 
 class AnalysisError(ValueError):
@@ -172,7 +175,7 @@ def analyze(bag_path, movement_threshold_deg=None):
     movement_threshold_deg: None counts steering movements with the bag's own threshold
     (/trial/state), or 1 deg (the presets') in a bag that lacks it; a number overrides.
     """
-    bag = read_bag(bag_path)
+    bag = read_bag(bag_path, ANALYSED_TOPICS)
     try:
         return _analysis(bag, movement_threshold_deg)
     except (AnalysisError, ScenarioError):

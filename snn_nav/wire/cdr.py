@@ -30,8 +30,8 @@ class _Layouts:
 
     def __init__(self, order):
         self.order = order
-        self.uint8, self.uint32, self.time = (struct.Struct(order + kind)
-                                              for kind in ('B', 'I', 'iI'))
+        self.uint8, self.int32, self.uint32, self.time = (struct.Struct(order + kind)
+                                                          for kind in ('B', 'i', 'I', 'iI'))
         self.float32 = np.dtype(np.float32).newbyteorder(order)
         self.float64 = np.dtype(np.float64).newbyteorder(order)
         self._runs = {}
@@ -161,6 +161,11 @@ class CdrWriter:
         self.buffer.append(value)
         return self
 
+    def int32(self, value):
+        self._align(4)
+        self.buffer += _LITTLE_ENDIAN.int32.pack(value)
+        return self
+
     def uint32(self, value):
         self._align(4)
         self.buffer += _LITTLE_ENDIAN.uint32.pack(value)
@@ -213,8 +218,33 @@ class CdrWriter:
     def float64_sequence(self, values):
         return self._array(values, _LITTLE_ENDIAN.float64)
 
+    def mark(self, alignment):
+        """Where the next field of `alignment` bytes starts (aligning for it), for the
+        `rewrite_*` functions."""
+        self._align(alignment)
+        return len(self.buffer)
+
     def bytes(self):
         return bytes(self.buffer)
+
+
+# Rewriting fields in place, at the offsets CdrWriter.mark gave while the message was
+# written: a message of fixed layout is then built once and only its changing fields
+# are written per use.
+def rewrite_time(buffer, offset, stamp_ns):
+    _LITTLE_ENDIAN.time.pack_into(buffer, offset, *divmod(int(stamp_ns), _NS_PER_S))
+
+
+def rewrite_uint32(buffer, offset, value):
+    _LITTLE_ENDIAN.uint32.pack_into(buffer, offset, value)
+
+
+def rewrite_float32s(buffer, offset, *values):
+    _LITTLE_ENDIAN.run('f', len(values)).pack_into(buffer, offset, *values)
+
+
+def rewrite_float64s(buffer, offset, *values):
+    _LITTLE_ENDIAN.run('d', len(values)).pack_into(buffer, offset, *values)
 
 
 def leading_stamp_ns(data, what='CDR message'):

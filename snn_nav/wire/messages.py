@@ -39,6 +39,9 @@ CLOCK = '/clock'
 TRIAL_OUTCOME = '/trial/outcome'
 TRIAL_STATE = '/trial/state'
 SCENARIO_MAP = '/scenario/map'
+SCENARIO_MARKERS = '/scenario/markers'
+TRIAL_PATH = '/trial/path'
+ROBOT_MARKERS = '/robot/markers'
 REWARD = '/reward'
 CMD_VEL = '/cmd_vel'
 MOTOR_RATES = '/snn/motor_rates'
@@ -198,23 +201,30 @@ def theta_from_angular_z(angular_z, period_s):
     return min(exact, key=lambda theta: len(repr(theta))) if exact else estimate
 
 
+def yaw_quaternion(heading_rad):
+    """(x, y, z, w) of a rotation by heading_rad about +z."""
+    half_rad = heading_rad / 2.0
+    return 0.0, 0.0, math.sin(half_rad), math.cos(half_rad)
+
+
 def odom_cdr(pose_px, theta_deg, speed_m_s, period_s, stamp_ns_):
     """Pose in metres (odom frame = scenario frame) and the motion that led to it."""
     x_px, y_px, heading_rad = pose_px
-    half_rad = heading_rad / 2.0
     angular_z = angular_z_from_theta(float(theta_deg), period_s)
     return (CdrWriter().header(stamp_ns_, ODOM_FRAME).string(BASE_FRAME)
             .float64s(x_px / PX_PER_M, y_px / PX_PER_M, 0.0,                 # position
-                      0.0, 0.0, math.sin(half_rad), math.cos(half_rad))     # orientation
+                      *yaw_quaternion(heading_rad))                         # orientation
             .zeros(_COVARIANCE_VALUES, 8)
             .float64s(float(speed_m_s), 0.0, 0.0, 0.0, 0.0, angular_z)      # twist
             .zeros(_COVARIANCE_VALUES, 8).bytes())
 
 
 class OdomReading(NamedTuple):
-    """What trial rebuilding needs of one /odom: where the robot is, how it got there."""
+    """What trial rebuilding and a picture of the run need of one /odom: where the robot
+    is, where it heads, how it got there."""
     position_px: tuple          # (x_px, y_px)
     angular_z: float            # twist.twist.angular.z (rad/s), REP 103
+    heading_rad: float          # the yaw of pose.pose.orientation, counter-clockwise
 
 
 def odometry_from_cdr(data, topic=ODOM):
@@ -222,11 +232,11 @@ def odometry_from_cdr(data, topic=ODOM):
     reader = CdrReader(data, f'nav_msgs/Odometry on {topic}')
     reader.header()
     reader.string('child_frame_id')
-    x_m, y_m, _ = reader.float64s(3, 'pose.pose.position')
-    reader.skip(4 + 36 + 3, 8, 'pose.pose.orientation, pose.covariance, twist.twist.linear')
+    x_m, y_m, _, _, _, z, w = reader.float64s(7, 'pose.pose')
+    reader.skip(36 + 3, 8, 'pose.covariance, twist.twist.linear')
     _, _, angular_z = reader.float64s(3, 'twist.twist.angular')
     reader.skip(36, 8, 'twist.covariance')
-    return OdomReading((x_m * PX_PER_M, y_m * PX_PER_M), angular_z)
+    return OdomReading((x_m * PX_PER_M, y_m * PX_PER_M), angular_z, 2.0 * math.atan2(z, w))
 
 
 # --- trial events and state -----------------------------------------------------------

@@ -15,6 +15,10 @@ from snn_nav.wire.messages import StepReader
 # qos_profile_sensor_data (best effort) subscriber still connects to a reliable writer.
 STREAM_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_ALL,
                         durability=DurabilityPolicy.VOLATILE)
+# What a viewer draws each step (/trial/path, /robot/markers): only the latest matters,
+# so keep-last, and a viewer that falls behind never holds the sim's publish back.
+VIEW_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                      depth=10, durability=DurabilityPolicy.VOLATILE)
 # Latched: a late joiner (or a bag) gets the last message.
 LATCHED_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, depth=1,
                          history=HistoryPolicy.KEEP_LAST,
