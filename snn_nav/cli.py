@@ -101,6 +101,14 @@ def _add_analyze(sub):
     analyze.set_defaults(handler=_handler('snn_nav.bags.analysis:cli_analyze'))
 
 
+def _add_recover(sub):
+    recover = sub.add_parser('recover', help='make a bag cut short (SIGKILL) whole again, '
+                             'for every MCAP tool')
+    recover.add_argument('bag', metavar='IN', help='an MCAP bag, e.g. one without its summary')
+    recover.add_argument('out', metavar='OUT', help='the whole bag to write (overwritten)')
+    recover.set_defaults(handler=_handler('snn_nav.bags.recover:cli_recover'))
+
+
 def _add_replay(sub):
     replay = sub.add_parser('replay', help='republish an MCAP bag onto its topics')
     replay.add_argument('bag', help='an MCAP bag (recorder_node, run_experiment.py --record)')
@@ -119,7 +127,7 @@ def build_parser():
     parser.add_argument('--version', action='version', version=f'snn-nav {__version__}')
     sub = parser.add_subparsers(dest='command', metavar='COMMAND')
     for add in (_add_scenario, _add_run, _add_reproduce, _add_tune, _add_bench,
-                _add_analyze, _add_replay):
+                _add_analyze, _add_recover, _add_replay):
         add(sub)
     return parser
 

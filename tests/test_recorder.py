@@ -9,10 +9,13 @@ from pathlib import Path
 
 import pytest
 from mcap.reader import make_reader
+from mcap.records import Footer
+from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
 
 from snn_nav.bags.reader import BagReadError, read_bag
+from snn_nav.cli import main as snn_nav
 
 ROOT = Path(__file__).resolve().parents[1]
 PUBLISHER = ROOT / 'tests' / 'bag_publisher.py'
@@ -89,19 +92,51 @@ def test_the_topics_parameter_records_only_those_topics(tmp_path, processes):
                                        '/clock': 'rosgraph_msgs/msg/Clock'}
 
 
-def test_kill_9_keeps_every_message_flushed_before_it(tmp_path, processes):
-    output = tmp_path / 'killed.mcap'
+def killed_recording(processes, output):
+    """A recorder killed by SIGKILL once its bag holds every message published."""
     recorder = record(processes, output)
     wait_for_messages(output, 2 * COUNT + 1)
     recorder.kill()
     recorder.wait(timeout=10)
     assert recorder.returncode == -signal.SIGKILL
+
+
+def test_kill_9_keeps_every_message_flushed_before_it(tmp_path, processes):
+    output = tmp_path / 'killed.mcap'
+    killed_recording(processes, output)
     bag = read_bag(output)
     assert not bag.complete                       # no summary: the kill came first
     odom = bag.of('/odom')
     assert len(odom) == COUNT and len(bag.of('/clock')) == COUNT
     assert [round(bag.decode(m).pose.pose.position.x * 100) for m in odom] == list(range(COUNT))
     assert bag.decode(bag.of('/scenario/map')[0]).data == 'scenario: bag test'
+
+
+def test_a_bag_cut_off_by_kill_9_opens_in_every_mcap_tool_once_recovered(tmp_path, processes,
+                                                                          capsys):
+    killed, whole = tmp_path / 'killed.mcap', tmp_path / 'whole.mcap'
+    killed_recording(processes, killed)
+    with pytest.raises(Exception, match='magic'), AnyReader([killed]):
+        pass                                    # what the cut leaves: rosbags refuses it
+    assert snn_nav(['recover', str(killed), str(whole)]) == 0
+    found = [(m.topic, m.log_time_ns, m.publish_time_ns, m.data) for m in read_bag(killed).messages]
+    assert len(found) == 2 * COUNT + 1
+    assert capsys.readouterr().out.startswith(
+        f'recovered {len(found)} messages on 3 topics from {killed} (it had no summary')
+    assert read_bag(whole).complete
+    with AnyReader([whole]) as reader:             # rosbags, which needs the summary
+        assert sorted((c.topic, t, bytes(raw)) for c, t, raw in reader.messages()) == \
+            sorted((topic, log, data) for topic, log, _, data in found)
+        odom = next(c for c in reader.connections if c.topic == '/odom')
+        assert odom.ext.offered_qos_profiles[0].reliability.name == 'RELIABLE'
+    with open(whole, 'rb') as stream:              # the mcap library's seeking reader
+        reader = make_reader(stream)
+        assert reader.get_summary().statistics.message_count == len(found)
+        assert [(channel.topic, m.log_time, m.publish_time, m.data)
+                for _, channel, m in reader.iter_messages(log_time_order=True)] == found
+    with open(whole, 'rb') as stream:              # and its streaming one, to the end
+        records = list(StreamReader(stream).records)
+    assert isinstance(records[-1], Footer)
 
 
 def test_an_unwritable_output_is_one_clear_line(tmp_path, processes):

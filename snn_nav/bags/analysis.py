@@ -244,8 +244,9 @@ def cli_analyze(args):
         print(f'snn-nav analyze: --out {out}: {error.strerror}', file=sys.stderr)
         return 2
     if not summary['complete']:
-        print(f'note: {args.bag} has no summary (the recording was cut short); '
-              'analysed every message it keeps')
+        print(f'note: {args.bag} has no summary (the recording was cut short); analysed '
+              f'every message it keeps. Other MCAP tools need it whole: snn-nav recover '
+              f'{args.bag} {Path(args.bag).with_suffix(".recovered.mcap")}')
     if summary['movement_threshold_source'] == 'default':
         print(f'note: {args.bag} does not record its movement threshold (its /trial/state '
               f'predates it): N_mv counts |theta| > {summary["movement_threshold_deg"]} deg '

@@ -35,10 +35,20 @@ class Bag:
     profile: str
     complete: bool                      # False: no summary (the recording was cut short)
     topics: dict                        # topic -> type name
-    offered_qos: dict                   # topic -> rosbag2 offered_qos_profiles YAML text
+    metadata: dict                      # topic -> its channel's metadata (rosbag2's keys)
     messages: list                      # BagMessage, in log-time order
     _schemas: dict = field(default_factory=dict, repr=False)   # type name -> Schema
     _decoders: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def offered_qos(self):
+        """topic -> rosbag2's offered_qos_profiles YAML text ('' where not recorded)."""
+        return {topic: metadata.get('offered_qos_profiles', '')
+                for topic, metadata in self.metadata.items()}
+
+    def definition(self, type_name):
+        """The ros2msg definition text the bag's schema of `type_name` holds."""
+        return self._schemas[type_name].data.decode()
 
     def of(self, topic):
         """The messages of one topic, in log-time order."""
@@ -92,8 +102,7 @@ def read_bag(path, topics=None):
     return Bag(
         path=path, profile=profile, complete=complete,
         topics={c.topic: schemas[c.schema_id].name for c in channels.values()},
-        offered_qos={c.topic: c.metadata.get('offered_qos_profiles', '')
-                     for c in channels.values()},
+        metadata={c.topic: dict(c.metadata) for c in channels.values()},
         messages=[BagMessage(c.topic, schemas[c.schema_id].name, r.log_time, r.publish_time,
                              r.data) for r, c in messages],
         _schemas={s.name: s for s in schemas.values()})

@@ -144,22 +144,27 @@ class BagWriter:
         `offered_qos_profiles`: its publishers' `offered_qos(...)` dicts, which a player
         needs to offer the same QoS again (a latched topic must be replayed latched).
         """
+        profiles = list(offered_qos_profiles)
+        metadata = {'offered_qos_profiles':
+                    yaml.safe_dump(profiles, sort_keys=False) if profiles else ''}
+        if type_hash:
+            metadata['topic_type_hash'] = type_hash
+        self.add_channel(topic, type_name, metadata)
+
+    def add_channel(self, topic, type_name, metadata, definition=None):
+        """Declare `topic` with its channel's metadata as it is (rosbag2's keys), and the
+        type's definition text (default: the installed .msg files'); once per topic."""
         if topic in self._channels:
             known = self._channels[topic][1]
             if known != type_name:
                 raise ValueError(f'topic {topic}: already recorded as {known}, not {type_name}')
             return
         if type_name not in self._schema_ids:
-            definition = ros2msg_definition(type_name).encode()
+            text = ros2msg_definition(type_name) if definition is None else definition
             self._schema_ids[type_name] = self._guarded(
-                self._writer.register_schema, type_name, SCHEMA_ENCODING, definition)
-        profiles = list(offered_qos_profiles)
-        metadata = {'offered_qos_profiles':
-                    yaml.safe_dump(profiles, sort_keys=False) if profiles else ''}
-        if type_hash:
-            metadata['topic_type_hash'] = type_hash
+                self._writer.register_schema, type_name, SCHEMA_ENCODING, text.encode())
         channel_id = self._guarded(self._writer.register_channel, topic, MESSAGE_ENCODING,
-                                   self._schema_ids[type_name], metadata)
+                                   self._schema_ids[type_name], dict(metadata))
         self._channels[topic] = (channel_id, type_name)
         self._sequences[channel_id] = 0
 
@@ -212,7 +217,7 @@ class BagWriter:
             os.close(self._sink.fd)
             kept = (f'the file keeps {self.flushed_message_count} of the {self.message_count} '
                     'messages recorded, without a summary (`snn-nav analyze` reads it; '
-                    '`mcap recover` repairs it)')
+                    '`snn-nav recover` makes it whole)')
             if error.errno in (errno.ENOSPC, errno.EDQUOT):
                 raise DiskFullError(f'disk full writing bag {self.path}: {kept}') from None
             raise BagWriteError(f'writing bag {self.path} failed ({error.strerror}): '
