@@ -98,6 +98,12 @@ def _add_analyze(sub):
     analyze.add_argument('--movement-threshold-deg', type=float,
                          help='|theta| above which a step is a steering movement (default: '
                               'the one the bag\'s /trial/state records, else the presets\' 1.0)')
+    analyze.add_argument('--animate', metavar='FILE', help='also draw the run as a moving '
+                         'picture: FILE.gif, or FILE.mp4 where ffmpeg is installed')
+    analyze.add_argument('--stride', type=int, default=1,
+                         help='--animate: a frame every N steps (and each trial\'s last)')
+    analyze.add_argument('--fps', type=float, default=20.0,
+                         help='--animate: frames per second of the picture')
     analyze.set_defaults(handler=_handler('snn_nav.bags.analysis:cli_analyze'))
 
 

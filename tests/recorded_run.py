@@ -37,6 +37,8 @@ TOPIC_TYPES = {
     m.REWARD: 'std_msgs/msg/Float64MultiArray', m.MOTOR_RATES: 'std_msgs/msg/Float32MultiArray',
 }
 CLOCK_TYPE = 'rosgraph_msgs/msg/Clock'
+SCAN_TYPE = 'sensor_msgs/msg/LaserScan'
+RANGES_M = (0.5, 3.0, 1.25, 3.0, 2.0)           # every step's scan: beams 2 and 4 see nothing
 LATCHED = (m.SCENARIO_MAP, m.TRIAL_STATE)
 
 
@@ -45,10 +47,11 @@ def reward_of(stamp_index):
     return [0.25 * stamp_index + 0.125 * group for group in range(len(GROUP_NAMES))]
 
 
-def write_run_bag(path, with_clock=False, movement_threshold_deg=1.0):
+def write_run_bag(path, with_clock=False, movement_threshold_deg=1.0, with_scans=False):
     """The run above as a bag at `path`; returns the number of messages written.
 
-    movement_threshold_deg=None writes /trial/state without it, as conductors once did.
+    movement_threshold_deg=None writes /trial/state without it, as conductors once did;
+    with_scans adds each step's /ultrasonic (RANGES_M).
     """
     clock = MessageClock()
     with BagWriter(path) as bag:
@@ -58,6 +61,8 @@ def write_run_bag(path, with_clock=False, movement_threshold_deg=1.0):
             bag.add_topic(topic, type_name, [qos])
         if with_clock:
             bag.add_topic(m.CLOCK, CLOCK_TYPE, [offered_qos()])
+        if with_scans:
+            bag.add_topic(m.ULTRASONIC, SCAN_TYPE, [offered_qos(history='keep_all')])
 
         def write(topic, data):
             bag.write(topic, data, clock.time_ns(bag.topics[topic], data))
@@ -78,6 +83,8 @@ def write_run_bag(path, with_clock=False, movement_threshold_deg=1.0):
                         write(m.CLOCK, m.clock_cdr(stamp_ns))
                     write(m.ODOM, odom)
                     write(m.TRIAL_OUTCOME, event)
+                    if with_scans:
+                        write(m.ULTRASONIC, m.scan_cdr(RANGES_M, stamp_ns))
                 write(m.REWARD, m.reward_cdr(reward_of(stamp_index)))
                 write(m.MOTOR_RATES, m.labelled_array_cdr([10.0 + stamp_index, 20.0], MOTORS))
                 stamp_index += 1

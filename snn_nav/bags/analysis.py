@@ -14,16 +14,17 @@ nodes' own readers (`messages.*_from_cdr`) read the records' bytes.
 """
 import json
 import sys
-import tempfile
-from importlib import resources
 from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
 from std_msgs.msg import Float32MultiArray, Float64MultiArray
 
-from sim_node.scenario import ScenarioError, load_scenario, shipped_scenarios
+from sim_node.scenario import ScenarioError
+from snn_nav.bags.animation import FRAME_TOPICS, animate, animation_writer
 from snn_nav.bags.reader import BagReadError, read_bag
+from snn_nav.bags.recorded import (NS_PER_S, AnalysisError, control_period_s, matched_steps,
+                                   recorded_scenario, trial_states)
 from snn_nav.bags.trial_rebuild import TrialRebuilder
 from snn_nav.experiments.plots import plt, trajectory_figure
 from snn_nav.experiments.session import percent_text, phase_metrics
@@ -31,52 +32,15 @@ from snn_nav.snn.config import SteeringConfig
 from snn_nav.snn.rewards import GROUP_NAMES, MOTORS
 from snn_nav.wire import messages as m
 
-NS_PER_S = 1e9
 # What an analysis reads of a bag (a viewer's /trial/path alone can outweigh the rest).
 ANALYSED_TOPICS = (m.SCENARIO_MAP, m.TRIAL_STATE, m.ODOM, m.TRIAL_OUTCOME, m.REWARD,
                    m.MOTOR_RATES)
 
 
-class AnalysisError(ValueError):
-    """The bag lacks what an analysis needs; the message says what and why."""
-
-
-def scenario_from_map(text):
-    """The Scenario whose YAML the sim latched; a shipped one keeps its number."""
-    for name in shipped_scenarios():
-        if (resources.files('sim_node') / 'scenarios' / f'{name}.yaml').read_text() == text:
-            return load_scenario(name)
-    with tempfile.TemporaryDirectory() as folder:
-        path = Path(folder) / 'recorded_scenario.yaml'
-        path.write_text(text)
-        return load_scenario(str(path))
-
-
 def recorded_steps(bag):
     """[(stamp_ns, messages.OdomReading, TrialEvent)] of every step, once each, in stamp order."""
-    reader = m.StepReader(m.TRIAL_RECORD_PARTS)
-    parts_of_topics = {step_part.topic: step_part for step_part in m.TRIAL_RECORD_PARTS}
-    steps = []
-    for message in bag.messages:
-        step_part = parts_of_topics.get(message.topic)
-        if step_part is None:
-            continue
-        for stamp_ns, parts in reader.add(step_part, message.data):
-            steps.append((stamp_ns, parts['odom'], parts['event']))
-    return steps
-
-
-def control_period_s(steps):
-    """The sim time of one step: consecutive steps are stamped one period apart."""
-    stamps = np.array([stamp for stamp, _, _ in steps], dtype=np.int64)
-    gaps = np.diff(stamps)
-    return float(gaps[gaps > 0].min()) / NS_PER_S if (gaps > 0).any() else None
-
-
-def trial_states(bag):
-    """{trial index: the conductor's state dict for it}, from /trial/state."""
-    return {state['trial']: state for state in
-            (m.trial_state_from_cdr(msg.data) for msg in bag.of(m.TRIAL_STATE))}
+    return [(stamp_ns, parts['odom'], parts['event'])
+            for stamp_ns, parts in matched_steps(bag, m.TRIAL_RECORD_PARTS)]
 
 
 def movement_threshold(states, override_deg=None):
@@ -100,7 +64,8 @@ def recorded_trials(steps, states, movement_threshold_deg):
     A trial whose start the bag missed, or that had not ended when the recording
     stopped, is left out.
     """
-    rebuilder = TrialRebuilder(control_period_s(steps), movement_threshold_deg)
+    rebuilder = TrialRebuilder(control_period_s([stamp for stamp, _, _ in steps]),
+                               movement_threshold_deg)
     trials = []
     for _, odom, event in steps:
         record = rebuilder.add(odom, event)
@@ -185,11 +150,7 @@ def analyze(bag_path, movement_threshold_deg=None):
 
 
 def _analysis(bag, movement_threshold_deg):
-    maps = bag.of(m.SCENARIO_MAP)
-    if not maps:
-        raise AnalysisError(f'bag {bag.path} has no {m.SCENARIO_MAP} message (the sim '
-                            'latches it: was the recorder subscribed to every topic?)')
-    scenario = scenario_from_map(m.text_from_cdr(maps[-1].data, m.SCENARIO_MAP))
+    scenario = recorded_scenario(bag)
     steps, states = recorded_steps(bag), trial_states(bag)
     threshold_deg, threshold_source = movement_threshold(states, movement_threshold_deg)
     trials = recorded_trials(steps, states, threshold_deg)
@@ -229,10 +190,12 @@ def _number(value):
 
 
 def cli_analyze(args):
-    """`snn-nav analyze BAG [--out DIR]`: summary.json and figures in DIR."""
+    """`snn-nav analyze BAG [--out DIR] [--animate FILE]`: summary.json and figures in
+    DIR, and the run as a moving picture."""
     try:
+        writer = animation_writer(args.animate, args.stride, args.fps) if args.animate else None
         analysis = analyze(args.bag, args.movement_threshold_deg)
-    except (BagReadError, AnalysisError, ScenarioError) as error:
+    except (BagReadError, ValueError) as error:     # AnalysisError, ScenarioError too
         print(f'snn-nav analyze: {error}', file=sys.stderr)
         return 2
     summary, scenario, out = analysis.summary, analysis.scenario, Path(args.out)
@@ -243,6 +206,17 @@ def cli_analyze(args):
     except OSError as error:
         print(f'snn-nav analyze: --out {out}: {error.strerror}', file=sys.stderr)
         return 2
+    if writer is not None:
+        try:
+            animate(read_bag(args.bag, FRAME_TOPICS), args.animate, writer, args.stride)
+        except AnalysisError as error:
+            print(f'snn-nav analyze: {error}', file=sys.stderr)
+            return 2
+        except OSError as error:
+            print(f'snn-nav analyze: --animate {args.animate}: {error.strerror}',
+                  file=sys.stderr)
+            return 2
+        written.append(Path(args.animate))
     if not summary['complete']:
         print(f'note: {args.bag} has no summary (the recording was cut short); analysed '
               f'every message it keeps. Other MCAP tools need it whole: snn-nav recover '

@@ -170,8 +170,8 @@ class RobotMarkers:
         diameter_m = 2.0 * robot_radius_px / PX_PER_M
         writer = CdrWriter().uint32(3)
         self._body, self._heading, self._beams = (write_marker(writer, marker, 0) for marker in (
-            Marker('robot', 0, MarkerType.CYLINDER, scale=(diameter_m, diameter_m, BODY_HEIGHT_M),
-                   colour=ROBOT_COLOUR),
+            Marker('robot', 0, MarkerType.CYLINDER,
+                   scale=(diameter_m, diameter_m, BODY_HEIGHT_M), colour=ROBOT_COLOUR),
             Marker('robot', 1, MarkerType.ARROW, scale=(diameter_m, 0.2 * diameter_m, 0.4 * diameter_m),
                    colour=HEADING_COLOUR),
             Marker('beams', 0, MarkerType.LINE_LIST, scale=(BEAM_WIDTH_M, 0.0, 0.0),
