@@ -19,9 +19,10 @@ $(STAMP): requirements.txt constraints.txt setup.py setup.cfg package.xml
 	touch $(STAMP)
 
 # S4 on scenario 1 over ROS 2 (paper's trial counts), recorded; isolated where possible.
+# BESIDE='CMD' runs CMD beside the stack, in its namespace: BESIDE='snn-nav topic hz /odom'.
 demo: $(STAMP)
 	$(PY) launch_scripts/run_experiment.py --method S4 --scenario 1 --seed 0 \
-		--out runs/demo --isolated --record bags/demo.mcap
+		--out runs/demo --isolated --record bags/demo.mcap $(if $(BESIDE),--beside "$(BESIDE)")
 
 test: $(STAMP)
 	$(ISOLATE) $(PY) -m pytest tests $(PYTEST_ARGS)

@@ -4,6 +4,7 @@
   run_experiment.py --method S4 --scenario 1 --seed 0 [--learn K] [--test T]
                     [--out DIR] [--record FILE.mcap] [--isolated] [--realtime-priority PRIO]
                     [--controller-cpu CPU] [--thread-scheduling inherit|loop_roles]
+                    [--beside CMD ...]
 
 Writes DIR/result.json (the same as `snn-nav run`) and DIR/agent.npz; exits non-zero,
 naming the node, if any node dies. See snn_nav/ros/launch.py and README "Running over ROS 2".

@@ -19,6 +19,13 @@ def _handler(target):
     return run
 
 
+def _positive_int(text):
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f'must be a positive integer, got {value}')
+    return value
+
+
 def _add_scenario(sub):
     scenario = sub.add_parser('scenario', help='inspect scenarios')
     scenario_sub = scenario.add_subparsers(dest='scenario_command', metavar='ACTION', required=True)
@@ -115,6 +122,36 @@ def _add_recover(sub):
     recover.set_defaults(handler=_handler('snn_nav.bags.recover:cli_recover'))
 
 
+def _add_topic(sub):
+    topic = sub.add_parser('topic', help='the ROS graph\'s topics, as `ros2 topic` shows them')
+    verbs = topic.add_subparsers(dest='topic_command', metavar='VERB', required=True)
+    handler = _handler('snn_nav.ros.topic:cli_topic')
+    listing = verbs.add_parser('list', help='the topics of the graph')
+    listing.add_argument('-t', '--show-types', action='store_true', help='with their types')
+    info = verbs.add_parser('info', help='a topic\'s type, publishers and subscriptions')
+    info.add_argument('-v', '--verbose', action='store_true',
+                      help='each endpoint\'s node, type hash, GID and QoS')
+    for verb in (listing, info):
+        verb.add_argument('--spin-time', type=float, default=3.0,
+                          help='seconds to discover the graph before reading it')
+    echo = verbs.add_parser('echo', help='a topic\'s messages as YAML')
+    echo.add_argument('--once', action='store_true', help='the first message, then exit')
+    echo.add_argument('--field', help='only this field, e.g. pose.pose.position')
+    echo.add_argument('-f', '--full-length', action='store_true',
+                      help='every item of long arrays and strings (default: the first 128)')
+    hz = verbs.add_parser('hz', help='a topic\'s rate of messages, once a second')
+    hz.add_argument('-w', '--window', type=_positive_int, default=10000,
+                    help='messages the statistics run over')
+    hz.add_argument('--count', type=_positive_int, help='exit after this many reports')
+    for verb in (info, echo, hz):
+        verb.add_argument('topic', help='a topic name, e.g. /ultrasonic')
+    for verb in (echo, hz):
+        verb.add_argument('--wait-s', type=float, default=5.0,
+                          help='seconds to wait for the topic to have a publisher')
+    for verb in (listing, info, echo, hz):
+        verb.set_defaults(handler=handler)
+
+
 def _add_replay(sub):
     replay = sub.add_parser('replay', help='republish an MCAP bag onto its topics')
     replay.add_argument('bag', help='an MCAP bag (recorder_node, run_experiment.py --record)')
@@ -133,7 +170,7 @@ def build_parser():
     parser.add_argument('--version', action='version', version=f'snn-nav {__version__}')
     sub = parser.add_subparsers(dest='command', metavar='COMMAND')
     for add in (_add_scenario, _add_run, _add_reproduce, _add_tune, _add_bench,
-                _add_analyze, _add_recover, _add_replay):
+                _add_analyze, _add_recover, _add_replay, _add_topic):
         add(sub)
     return parser
 
@@ -144,7 +181,10 @@ def main(argv=None):
     if args.command is None:
         parser.print_help()
         return 0
-    return args.handler(args) or 0
+    try:
+        return args.handler(args) or 0
+    except KeyboardInterrupt:          # Ctrl-C, even while a handler's imports still load
+        return 130
 
 
 if __name__ == '__main__':

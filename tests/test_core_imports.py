@@ -1,6 +1,7 @@
 """The core imports no rclpy: analysis, experiments and the world run where ROS is absent.
 
-Core is every module of sim_node and snn_nav outside snn_nav/ros/nodes/ and */node.py.
+Core is every module of sim_node and snn_nav off the ROS floor (snn_nav/ros/ and
+sim_node/node.py: test_layout.ROS_FLOOR).
 Each is imported in turn in a fresh interpreter (this test process has rclpy loaded
 already), checking sys.modules after each import, so the report names the module that
 pulled rclpy in.
@@ -9,6 +10,8 @@ import json
 import subprocess
 import sys
 from pathlib import Path
+
+from test_layout import ROS_FLOOR, on_floor
 
 ROOT = Path(__file__).resolve().parents[1]
 CHECK = """
@@ -27,15 +30,16 @@ def core_modules():
     """Dotted names of the core modules, from the source tree."""
     paths = [path for package in ('sim_node', 'snn_nav')
              for path in sorted((ROOT / package).rglob('*.py'))]
-    return ['.'.join(path.relative_to(ROOT).with_suffix('').parts) for path in paths
-            if path.name != 'node.py' and 'nodes' not in path.relative_to(ROOT).parts]
+    names = ['.'.join(path.relative_to(ROOT).with_suffix('').parts) for path in paths]
+    return [name.removesuffix('.__init__') for name in names
+            if not on_floor(name.removesuffix('.__init__'), ROS_FLOOR)]
 
 
 def test_core_modules_are_found():
     modules = core_modules()
     assert {'snn_nav.bags.analysis', 'snn_nav.wire.messages', 'snn_nav.bags.trial_rebuild',
             'sim_node.world'} <= set(modules)
-    assert not any(name.startswith('snn_nav.ros.nodes') or name.endswith('.node')
+    assert not any(name.startswith('snn_nav.ros') or name == 'sim_node.node'
                    for name in modules)
 
 

@@ -6,6 +6,7 @@ when it exits, so the order is read from the logs, not from timing.
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -76,3 +77,36 @@ def test_a_process_already_gone_is_left_out(spawn, tmp_path):
 def no_settle_wait(monkeypatch):
     """The goodbye pause matters to DDS nodes only; the order is what is tested."""
     monkeypatch.setattr(launch, 'GOODBYE_SETTLE_S', 0.0)
+
+
+WAIT_THEN_EXIT = '''
+import sys, time
+while 'ready' not in open(sys.argv[1]).read():
+    time.sleep(0.05)
+'''
+
+
+def test_a_beside_command_is_reported_when_it_ends_and_stopped_first_when_the_stack_does(
+        tmp_path, capfd):
+    """--beside: the first command ends on its own (the stack goes on), the second runs
+    until the stack's finisher is done and is then stopped before the nodes; both see
+    this Python's scripts first on PATH."""
+    logs = {name: tmp_path / f'{name}.log' for name in ('node', 'beside')}
+    for log in logs.values():
+        log.write_text('')
+    node = [sys.executable, '-c', STAND_IN, str(logs['node']), 'node']
+    finisher = [sys.executable, '-c', WAIT_THEN_EXIT, str(logs['beside'])]
+    beside = [f'echo "$PATH" > {tmp_path / "path"}',
+              f'{sys.executable} -c "$STAND_IN" {logs["beside"]} node']
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv('STAND_IN', STAND_IN)
+        code = launch.supervise({'node': node, 'finisher': finisher}, finisher='finisher',
+                                beside=beside)
+    assert code == 0
+    err = capfd.readouterr().err
+    assert f'run_experiment: beside command {beside[0]!r} exited with code 0' in err
+    assert f'run_experiment: stopped beside command {beside[1]!r} (exit 0)' in err
+    assert (tmp_path / 'path').read_text().split(':')[0] == str(Path(sys.executable).parent)
+    told_beside_s, = [t for what, t in events(logs['beside']) if what == 'signal']
+    told_node_s, = [t for what, t in events(logs['node']) if what == 'signal']
+    assert told_beside_s < told_node_s

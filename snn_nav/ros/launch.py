@@ -15,6 +15,11 @@ rest): its window then runs as undisturbed as the one-process loop's does.
 --thread-scheduling loop_roles asks every node to schedule its threads by its role in
 the loop (its `thread_scheduling` parameter; snn_nav/ros/scheduling.py); by default
 they leave their scheduling as it is.
+--beside CMD runs a shell command beside the stack, once its nodes are started: in the
+same namespace, with the same environment (ROS_DOMAIN_ID and all) and this Python's
+scripts first on PATH, so `--isolated --beside 'snn-nav topic hz /odom'` watches a
+stack no other process can see. Its end does not stop the stack; the stack's end
+stops it (first, as it would stop a node).
 """
 import argparse
 import contextlib
@@ -189,12 +194,20 @@ def realtime_scheduling(priority):
         os.sched_setscheduler(0, policy, param)
 
 
-def wait_for_end(processes, finisher):
-    """Block until `finisher` exits 0 (-> 0) or any node exits otherwise (-> non-zero)."""
+def wait_for_end(processes, finisher, beside=()):
+    """Block until `finisher` exits 0 (-> 0) or any node exits otherwise (-> non-zero);
+    a `beside` command (a name of `processes`) that ends is only reported."""
+    watched = set(beside)
     while True:
         for name, process in processes.items():
             code = process.poll()
             if code is None:
+                continue
+            if name in beside:
+                if name in watched:
+                    watched.discard(name)
+                    print(f'run_experiment: {name} exited with code {code}', file=sys.stderr,
+                          flush=True)
                 continue
             if name == finisher and code == 0:
                 return 0
@@ -227,16 +240,28 @@ def _starter(cpus):
     return start
 
 
-def supervise(commands, finisher='conductor', last=('recorder',), cpus=None):
-    """Run every command until `finisher` exits or another one dies; the exit code.
-    cpus: {node name: CPUs} for the nodes to pin (cpu_sets).
+def beside_environment():
+    """The stack's environment with this Python's scripts (snn-nav, recorder_node) first
+    on PATH, for the commands run beside it."""
+    env = dict(os.environ)
+    env['PATH'] = os.pathsep.join(filter(None, (str(Path(sys.executable).parent),
+                                                env.get('PATH'))))
+    return env
 
-    Whatever happens, every process started is stopped before this returns; a node that
-    does not stop cleanly on SIGINT is named.
+
+def supervise(commands, finisher='conductor', last=('recorder',), cpus=None, beside=()):
+    """Run every command until `finisher` exits or another one dies; the exit code.
+    cpus: {node name: CPUs} for the nodes to pin (cpu_sets). beside: shell commands to
+    run beside the nodes once they are started (their end is only reported).
+
+    Whatever happens, every process started is stopped before this returns (the beside
+    commands first); a node that does not stop cleanly on SIGINT is named.
     """
     cpus = cpus or {}
     processes = {}
-    order = [name for name in commands if name not in last] + [n for n in last if n in commands]
+    besides = [f'beside command {command!r}' for command in beside]
+    order = besides + [name for name in commands if name not in last] + \
+        [n for n in last if n in commands]
     code = 1
     # Explicit handlers: a launcher started in the background inherits SIGINT ignored.
     previous = {sig: signal.signal(sig, _raise_stopped) for sig in (signal.SIGINT, signal.SIGTERM)}
@@ -246,7 +271,13 @@ def supervise(commands, finisher='conductor', last=('recorder',), cpus=None):
                                                preexec_fn=_starter(cpus.get(name)))
             print(f'run_experiment: started {name} (pid {processes[name].pid})', file=sys.stderr,
                   flush=True)
-        code = wait_for_end(processes, finisher)
+        for name, command in zip(besides, beside):
+            processes[name] = subprocess.Popen(['bash', '-c', command], start_new_session=True,
+                                               env=beside_environment(),
+                                               preexec_fn=_die_with_launcher)
+            print(f'run_experiment: started {name} (pid {processes[name].pid})',
+                  file=sys.stderr, flush=True)
+        code = wait_for_end(processes, finisher, besides)
     except Stopped as signame:
         print(f'run_experiment: {signame}; stopping the stack', file=sys.stderr)
         code = 130
@@ -257,7 +288,9 @@ def supervise(commands, finisher='conductor', last=('recorder',), cpus=None):
         for sig, handler in previous.items():
             signal.signal(sig, handler)
         for name, stop_code in stopped.items():
-            if stop_code != 0:
+            if name in besides:
+                print(f'run_experiment: stopped {name} (exit {stop_code})', file=sys.stderr)
+            elif stop_code != 0:
                 print(f'run_experiment: node {name!r} did not stop cleanly (exit {stop_code})',
                       file=sys.stderr)
     return code
@@ -291,6 +324,10 @@ def build_parser():
     parser.add_argument('--controller-cpu', type=int, metavar='CPU',
                         help='pin the controller to CPU and the other nodes to the other '
                         'CPUs (default: no pinning)')
+    parser.add_argument('--beside', action='append', default=[], metavar='CMD',
+                        help='a shell command to run beside the stack, in its namespace and '
+                        'environment (e.g. \'snn-nav topic hz /odom\'); stopped with it; '
+                        'repeatable')
     parser.add_argument('--thread-scheduling', choices=THREAD_SCHEDULINGS, default=INHERIT,
                         help='every node\'s thread_scheduling parameter: loop_roles runs the '
                         'threads that must not preempt the lockstep loop SCHED_BATCH (default: '
@@ -311,7 +348,7 @@ def main(argv=None):
     Path(args.out).mkdir(parents=True, exist_ok=True)
     (Path(args.out) / 'agent.npz').unlink(missing_ok=True)
     with realtime_scheduling(args.realtime_priority):
-        return supervise(commands, cpus=cpus)
+        return supervise(commands, cpus=cpus, beside=args.beside)
 
 
 if __name__ == '__main__':
