@@ -1,16 +1,20 @@
-"""What a viewer draws, as rclpy reads the bytes: the arena, the trial's path, the robot."""
+"""What a viewer draws, as rclpy and rosbags read it: the arena, the trial's path, the robot."""
+import json
 import math
+from pathlib import Path as FilePath
 
 import pytest
 from hypothesis import given, strategies as st
 from nav_msgs.msg import Path
 from rclpy.serialization import deserialize_message
+from rosbags.highlevel import AnyReader
 from visualization_msgs.msg import Marker, MarkerArray
 
 from sim_node.scenario import Circle, load_scenario, shipped_scenarios
 from sim_node.sensors import beam_segments_px
 from snn_nav.wire import markers
 
+ROOT = FilePath(__file__).resolve().parents[1]
 
 def metres(point_px):
     return pytest.approx((point_px[0] / 100.0, point_px[1] / 100.0), abs=1e-12)
@@ -93,3 +97,31 @@ def test_the_path_grows_by_one_pose_a_step_and_starts_again_with_each_trial():
     path.add((5.0, 6.0, 0.0), 7 * 10**9)
     message = deserialize_message(path.cdr(7 * 10**9), Path)
     assert [(p.pose.position.x, p.pose.position.y) for p in message.poses] == [(0.05, 0.06)]
+
+
+def test_the_sample_bag_holds_what_a_viewer_draws_as_rosbags_reads_it():
+    """bags/sample.mcap, recorded by the launcher: the arena once, and each step's path and
+    robot, which agree with the run's own result.json and /odom."""
+    sample = ROOT / 'bags' / 'sample.mcap'
+    trials = json.loads(sample.with_suffix('.result.json').read_text())['trials']
+    with AnyReader([sample]) as reader:
+        def messages(topic):
+            connections = [c for c in reader.connections if c.topic == topic]
+            return [reader.deserialize(raw, c.msgtype)
+                    for c, _, raw in reader.messages(connections=connections)]
+        arena, = messages('/scenario/markers')
+        paths, robots, odoms = (messages(t) for t in ('/trial/path', '/robot/markers', '/odom'))
+    assert [m.ns for m in arena.markers].count('start_circles') == 2
+    assert {m.header.frame_id for m in arena.markers} == {'odom'}
+    ends = [path for path, after in zip(paths, paths[1:] + [None])
+            if after is None or len(after.poses) < len(path.poses)]
+    assert len(ends) == len(trials)                 # the path starts again with each trial
+    for path, trial in zip(ends, trials):             # result.json rounds to 0.01 px
+        assert [(p.pose.position.x * 100, p.pose.position.y * 100) for p in path.poses] == \
+            [pytest.approx(tuple(point), abs=0.005) for point in trial['path']]
+    pose_at = {(o.header.stamp.sec, o.header.stamp.nanosec): o.pose.pose for o in odoms}
+    for robot in robots:
+        body = robot.markers[0]
+        pose = pose_at[body.header.stamp.sec, body.header.stamp.nanosec]
+        assert (body.pose.position.x, body.pose.position.y, body.pose.orientation.z) == \
+            pytest.approx((pose.position.x, pose.position.y, pose.orientation.z))
