@@ -20,6 +20,7 @@
   <depend>std_srvs</depend>
   <depend>builtin_interfaces</depend>
   <depend>diagnostic_msgs</depend>
+  <depend>visualization_msgs</depend>
   <depend>rcl_interfaces</depend>
   <exec_depend>ament_index_python</exec_depend>
 

@@ -59,7 +59,8 @@ def test_snn_nav_version_and_subcommands():
     assert version.stdout.strip() == f'snn-nav {__version__}'
     help_text = subprocess.run([str(BIN / 'snn-nav'), '--help'], capture_output=True,
                                text=True, check=True).stdout
-    for command in ('scenario', 'run', 'reproduce', 'bench', 'analyze', 'replay', 'tune'):
+    for command in ('scenario', 'run', 'reproduce', 'bench', 'analyze', 'replay', 'tune',
+                    'recover', 'topic'):
         assert command in help_text
 
 
