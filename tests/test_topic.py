@@ -13,6 +13,7 @@ from nav_msgs.msg import Odometry
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import LaserScan
 from std_msgs.msg import String
+from visualization_msgs.msg import MarkerArray
 
 from ros_probe import Probe
 from snn_nav.cli import main as snn_nav
@@ -78,6 +79,25 @@ def test_hz_reports_the_intervals_of_its_window_as_ros2cli():
 def test_what_cannot_be_done_is_one_line_and_exit_2(ros_domain, capsys, argv, problem):
     assert snn_nav(['topic', *argv]) == 2
     assert capsys.readouterr().err == f'snn-nav topic {argv[0]}: {problem}\n'
+
+
+def test_a_type_without_a_python_class_here_is_one_line(ros_domain, spawn, tmp_path):
+    """A publisher of a type this process cannot load (visualization_msgs hidden from the
+    command behind an empty package of that name): one line, exit 2."""
+    hidden = tmp_path / 'visualization_msgs'
+    hidden.mkdir()
+    (hidden / '__init__.py').write_text('')
+    (hidden / 'msg.py').write_text('')
+    with Probe(ros_domain) as probe:
+        probe.node.create_publisher(MarkerArray, '/markers', 1)
+        echo = spawn([sys.executable, '-m', 'snn_nav.cli', 'topic', 'echo', '/markers'],
+                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                     env=dict(os.environ, PYTHONPATH=str(tmp_path)))
+        _, err = echo.communicate(timeout=60)
+    assert echo.returncode == 2
+    assert err == ('snn-nav topic echo: topic /markers: message type '
+                   'visualization_msgs/msg/MarkerArray: no Python class '
+                   'visualization_msgs.msg.MarkerArray installed\n')
 
 
 # Beside a running stack: the launcher runs the verbs in its namespace and environment,
