@@ -1,8 +1,8 @@
 """The feed-forward network's structure: layers, Dale signs, synapse groups and bounds (model.md section 3).
 
 Neuron order, fixed everywhere (spike counts, saved weights):
-- input: 7 groups in reading order (5 ultrasonic right to left, distance, angle), each
-  15 E then 15 I;
+- input: the groups of encoding.input_groups (5 ultrasonic right to left, distance, then
+  the angle or the bearing pair), each 15 E then 15 I;
 - hidden: the left motor's half, then the right's; each half E then I (reference: 105 E;
   proposed: 52 E + 52 I);
 - motor: left, right.
@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from snn_nav.snn.encoding import N_INPUT_GROUPS
+from snn_nav.snn.encoding import input_groups
 from snn_nav.snn.rewards import GROUP_NAMES, MOTORS, group_index
 
 NO_GROUP = -1                 # a synapse that does not exist (hidden -> the other motor)
@@ -48,8 +48,9 @@ def build_layout(network_cfg):
     """The Layout of `network_cfg` (model.md section 3, Table I)."""
     per_group = np.r_[np.ones(network_cfg.n_input_e_per_group),
                       -np.ones(network_cfg.n_input_i_per_group)]
-    sign_input = np.tile(per_group, N_INPUT_GROUPS)
-    input_group = np.repeat(np.arange(N_INPUT_GROUPS), per_group.size)
+    n_groups = len(input_groups(network_cfg))
+    sign_input = np.tile(per_group, n_groups)
+    input_group = np.repeat(np.arange(n_groups), per_group.size)
     n_e, n_i = HIDDEN_SIZES[network_cfg.hidden]
     half = np.r_[np.ones(n_e), -np.ones(n_i)]
     sign_hidden = np.tile(half, N_MOTORS)
@@ -82,10 +83,39 @@ def build_layout(network_cfg):
     return Layout(*arrays)
 
 
-def initial_magnitudes(layout, rng):
-    """Table I's initial |w|: uniform in [0, bound] for every synapse (ih, then ho draws)."""
-    m_ih = rng.uniform(0.0, 1.0, layout.bound_ih_mv.shape) * layout.bound_ih_mv
-    m_ho = rng.uniform(0.0, 1.0, layout.bound_ho_mv.shape) * layout.bound_ho_mv
+MIRROR_GROUPS = {'us_right': 'us_left', 'us_right_diag': 'us_left_diag',
+                 'target_right': 'target_left'}
+MIRROR_GROUPS.update({left: right for right, left in MIRROR_GROUPS.items()})
+
+
+def mirror_inputs(network_cfg, layout):
+    """Each input neuron's mirror image across the heading: the neuron at the same place
+    in the group of the other side (itself in the front, distance and angle groups)."""
+    names = input_groups(network_cfg)
+    group_of = np.array([names.index(MIRROR_GROUPS.get(name, name)) for name in names])
+    size = layout.n_input // len(names)
+    neuron = np.arange(layout.n_input)
+    return group_of[layout.input_group] * size + neuron % size
+
+
+def initial_magnitudes(layout, rng, mirror_input=None):
+    """Table I's initial |w|: uniform in [0, bound] for every synapse (ih, then ho draws).
+
+    With mirror_input (each input neuron's mirror image: left beams for right ones),
+    only the left half's synapses are drawn and the right half gets the same weights
+    from the mirrored inputs: an untrained network with no handedness.
+    """
+    if mirror_input is None:
+        m_ih = rng.uniform(0.0, 1.0, layout.bound_ih_mv.shape) * layout.bound_ih_mv
+        m_ho = rng.uniform(0.0, 1.0, layout.bound_ho_mv.shape) * layout.bound_ho_mv
+        return m_ih, m_ho
+    left, right = layout.hidden_motor == 0, layout.hidden_motor == 1
+    m_ih, m_ho = np.zeros(layout.bound_ih_mv.shape), np.zeros(layout.bound_ho_mv.shape)
+    m_ih[:, left] = rng.uniform(0.0, 1.0, (layout.n_input, left.sum())) * \
+        layout.bound_ih_mv[:, left]
+    m_ih[:, right] = m_ih[mirror_input][:, left]
+    m_ho[left, 0] = rng.uniform(0.0, 1.0, left.sum()) * layout.bound_ho_mv[left, 0]
+    m_ho[right, 1] = m_ho[left, 0]
     return m_ih, m_ho
 
 
