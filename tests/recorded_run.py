@@ -13,7 +13,7 @@ from importlib import resources
 from snn_nav.bags.writer import BagWriter, offered_qos
 from snn_nav.snn.rewards import GROUP_NAMES, MOTORS
 from snn_nav.wire import messages as m
-from snn_nav.wire.message_time import MessageClock
+from snn_nav.bags.message_time import MessageClock
 
 PERIOD_S = 1.0
 SPEED_M_S = 0.15

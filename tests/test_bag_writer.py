@@ -17,7 +17,7 @@ from std_msgs.msg import Float32MultiArray, MultiArrayDimension, String
 from snn_nav.bags.reader import BagReadError, read_bag
 from snn_nav.bags.schema import SEPARATOR, SchemaError, field_types, ros2msg_definition
 from snn_nav.bags.writer import BagWriteError, BagWriter, offered_qos
-from snn_nav.wire.message_time import MessageClock, leading_stamp_ns
+from snn_nav.bags.message_time import MessageClock, leading_stamp_ns
 
 ROOT = Path(__file__).resolve().parents[1]
 LATCHED = offered_qos(depth=1, durability='transient_local')

@@ -1,4 +1,5 @@
-"""The layout's rules: no import cycle, rclpy only on the ROS floor, a small top folder.
+"""The layout's rules: no import cycle, imports only down the floors, rclpy only on the
+ROS floor, a small top folder.
 
 The import graph is read from the source with `ast`, so it needs nothing imported and
 sees every import statement, those inside functions included: a lazy import closes a
@@ -17,6 +18,28 @@ ROS_CLIENT = ('rclpy', 'rcl_interfaces')
 # Generated message classes load no rclpy: the wire format and the bags read and write
 # them too (snn_nav.wire.messages), and nothing below.
 MESSAGE_FLOORS = ROS_FLOOR + ('snn_nav.wire', 'snn_nav.bags')
+
+
+# The floors, bottom up: a module imports only from its own floor or those below it.
+# (The most specific prefix decides: sim_node.node is on the top floor, with the ROS
+# nodes, the launcher, the command lines and the benchmarks.)
+FLOORS = (('sim_node', 'snn_nav.snn', 'snn_nav.seeds', 'snn_nav.isolation', 'snn_nav'),
+          ('snn_nav.experiments', 'snn_nav.wire'),
+          ('snn_nav.bags',),
+          ('snn_nav.ros', 'sim_node.node', 'snn_nav.bench', 'snn_nav.cli'))
+
+
+def floor_of(module):
+    """The index in FLOORS of the longest prefix of `module` listed there."""
+    matches = [(len(prefix), index) for index, prefixes in enumerate(FLOORS)
+               for prefix in prefixes if on_floor(module, (prefix,))]
+    return max(matches)[1]
+
+
+def upward_imports(graph):
+    """[(module, imported module)] of every edge of `graph` to a higher floor."""
+    return sorted((module, target) for module, targets in graph.items() for target in targets
+                  if floor_of(target) > floor_of(module))
 
 
 def is_message_package(name):
@@ -142,6 +165,18 @@ def test_no_import_cycle_among_the_modules_of_snn_nav_and_sim_node():
     assert 'snn_nav.experiments.qlearning' in graph['snn_nav.experiments.methods']
     cycle = find_cycle(graph)
     assert cycle is None, 'import cycle: ' + ' -> '.join(cycle)
+
+
+def test_the_floor_rule_names_an_import_from_a_higher_floor():
+    graph = {'snn_nav.wire.markers': {'snn_nav.bags.schema', 'snn_nav.snn.rewards'},
+             'sim_node.world': {'sim_node.node'}, 'sim_node.node': {'snn_nav.ros.nodes.qos'},
+             'snn_nav.bags.analysis': {'snn_nav.experiments.plots'}}
+    assert upward_imports(graph) == [('sim_node.world', 'sim_node.node'),
+                                     ('snn_nav.wire.markers', 'snn_nav.bags.schema')]
+
+
+def test_every_import_goes_down_the_floors():
+    assert upward_imports(import_graph(sources())) == []
 
 
 def test_the_ros_import_rule_names_what_is_off_its_floor():

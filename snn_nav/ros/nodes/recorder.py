@@ -30,7 +30,7 @@ from snn_nav.ros.nodes.qos import LATCHED_QOS
 from snn_nav.ros.nodes.runtime import THREAD_SCHEDULING, Param, stop_requests
 from snn_nav.ros.scheduling import Role, check_thread_scheduling, schedule_threads, thread_ids
 from snn_nav.wire import messages as m
-from snn_nav.wire.message_time import MessageClock
+from snn_nav.bags.message_time import MessageClock
 
 PARAMETERS = (
     Param('output', 'bags/run.mcap', 'MCAP file to write (overwritten)'),
