@@ -37,6 +37,7 @@ from snn_nav.snn.rewards import GROUP_NAMES, route
 
 METHOD = 'S4'
 INPUT_RATE_HZ = 50.0
+INPUT_RATES_HZ = np.full(7, INPUT_RATE_HZ)    # every input group of S4's seven
 SEED = 0
 REPEATS = 3
 REPO = Path(__file__).resolve().parents[2]
@@ -67,8 +68,7 @@ def engine_run(seconds, learning):
     """One run of the bench's network from its initial state: the agent after it and its
     windows."""
     agent, rewards = bench_setup()
-    rates_hz = np.full(7, INPUT_RATE_HZ)
-    return agent, [agent.run_window(rates_hz, rewards[k % 2], learning)
+    return agent, [agent.run_window(INPUT_RATES_HZ, rewards[k % 2], learning)
                    for k in range(n_windows(agent, seconds))]
 
 
@@ -76,8 +76,7 @@ def engine_realtime_factor(seconds):
     """Simulated seconds per wall second of the engine, best of REPEATS (and what it ran);
     and the agent after the last timed run."""
     agent, rewards = bench_setup()
-    rates_hz = np.full(7, INPUT_RATE_HZ)
-    agent.run_window(rates_hz, rewards[0], True)              # compile or load the cache
+    agent.run_window(INPUT_RATES_HZ, rewards[0], True)              # compile or load the cache
     count = n_windows(agent, seconds)
     runs = []
     for _ in range(REPEATS):
@@ -85,7 +84,7 @@ def engine_realtime_factor(seconds):
         motor_spikes = hidden_spikes = 0
         start_wall, start_cpu = time.perf_counter(), time.process_time()
         for k in range(count):
-            window = agent.run_window(rates_hz, rewards[k % 2], True)
+            window = agent.run_window(INPUT_RATES_HZ, rewards[k % 2], True)
             motor_spikes += window.motor_train[1].size
             hidden_spikes += window.hidden_train[1].size
         runs.append((time.perf_counter() - start_wall, time.process_time() - start_cpu))

@@ -125,15 +125,15 @@ def learned(theta_deg, wants):
     return wants == 'either' or (theta_deg > 0) == (wants == 'right')
 
 
-def thetas(document):
-    """{pattern name: mean theta} of a probe document."""
-    return {p['name']: p['theta_mean_deg'] for p in document['patterns']}
+def by_pattern(document, key='theta_mean_deg'):
+    """{pattern name: its `key` ('theta_mean_deg', 'learned', ...)} of a probe document."""
+    return {p['name']: p[key] for p in document['patterns']}
 
 
 def target_side_difference_deg(document):
     """theta(target on the right) - theta(target on the left), the target within d_tar:
     how much the target's side turns the robot (> 0: towards it)."""
-    theta = thetas(document)
+    theta = by_pattern(document)
     return theta['clear/target_right'] - theta['clear/target_left']
 
 

@@ -16,7 +16,7 @@ import numpy as np
 
 from sim_node.scenario import load_scenario
 from snn_nav.experiments import stats, sweep
-from snn_nav.experiments.probe import PATTERNS, target_side_difference_deg
+from snn_nav.experiments.probe import PATTERNS, by_pattern, target_side_difference_deg
 from snn_nav.snn import config
 from snn_nav.snn.config import EXTENDED_METHODS
 
@@ -116,9 +116,8 @@ def summarise(labels, results):
 def reflex_shares(probes):
     """Per pattern that asks for a reflex, the share of seeds that learned it, and the
     median target side difference (theta target right - target left, degrees)."""
-    shares = {pattern.name: float(np.mean([next(p['learned'] for p in document['patterns']
-                                                 if p['name'] == pattern.name)
-                                            for document in probes]))
+    learned = [by_pattern(document, 'learned') for document in probes]
+    shares = {pattern.name: float(np.mean([seed[pattern.name] for seed in learned]))
               for pattern in PATTERNS if pattern.wants is not None}
     return {'learned': shares, 'target_side_difference_deg_median': float(np.median(
         [target_side_difference_deg(document) for document in probes]))}

@@ -34,9 +34,14 @@ def input_groups(network_cfg):
     return ULTRASONIC_GROUPS + TARGET_GROUPS[network_cfg.target_code]
 
 
+def ultrasonic_intervals(ranges_px):
+    """Each beam's interval (0..2): what the network sees of a range."""
+    return np.searchsorted(ULTRASONIC_EDGES_PX, ranges_px, side='right')
+
+
 def intervals(observation: Observation):
     """The seven interval indices: five ultrasonic (0..2), distance (0..3), region (0..3)."""
-    ultrasonic = np.searchsorted(ULTRASONIC_EDGES_PX, observation.ranges_px, side='right')
+    ultrasonic = ultrasonic_intervals(observation.ranges_px)
     distance = int(np.searchsorted(TARGET_DISTANCE_EDGES_PX, observation.target_distance_px,
                                    side='right'))
     return tuple(int(u) for u in ultrasonic) + (distance, observation.target_region - 1)

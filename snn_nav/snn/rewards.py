@@ -7,7 +7,7 @@ the one call the experiment and the reward node make.
 """
 import numpy as np
 
-from snn_nav.snn.encoding import ULTRASONIC_EDGES_PX
+from snn_nav.snn.encoding import ultrasonic_intervals
 
 MOTORS = ('left', 'right')
 # Per motor: the synapse groups on its paths, with the sign of each one's effect on it.
@@ -57,7 +57,7 @@ def obstacle_side(ranges_px, rule='nearest_reading'):
         if nearest in LEFT_BEAMS:
             return 'left'
         return 'right' if ranges_px[RIGHT_BEAMS[1]] <= ranges_px[LEFT_BEAMS[0]] else 'left'
-    seen = np.searchsorted(ULTRASONIC_EDGES_PX, ranges_px, side='right')
+    seen = ultrasonic_intervals(ranges_px)
     right, left = min(seen[b] for b in RIGHT_BEAMS), min(seen[b] for b in LEFT_BEAMS)
     if right == left:
         right, left = seen[RIGHT_BEAMS[1]], seen[LEFT_BEAMS[0]]
