@@ -199,7 +199,7 @@ def test_trial_event_levels_and_foreign_events_are_checked():
         m.trial_event_from_cdr(serialize_message(foreign))
 
 
-@given(st.lists(st.floats(allow_nan=False), min_size=12, max_size=12))
+@given(st.lists(st.floats(allow_nan=False, allow_infinity=False), min_size=12, max_size=12))
 def test_reward_message_names_every_group_and_keeps_float64(values):
     data = m.reward_cdr(values)
     msg = decoded(data, Float64MultiArray)
@@ -217,6 +217,9 @@ def test_mislabelled_or_miscounted_arrays_are_refused():
     short.data = short.data[:11]
     with pytest.raises(ValueError, match='11 values for 12 labels'):
         m.rewards_from_cdr(serialize_message(short))
+    for not_finite in (math.nan, math.inf):
+        with pytest.raises(ValueError, match='/reward: rewards .* are not all finite'):
+            m.rewards_from_cdr(m.reward_cdr([0.0] * 11 + [not_finite]))
     rates = m.labelled_array_cdr([10.5, 3.25], ('left', 'right'))
     assert list(decoded(rates, Float32MultiArray).data) == [10.5, 3.25]
     assert m.labelled_array_from_cdr(rates, ('left', 'right'),
@@ -264,7 +267,8 @@ def test_big_endian_cdr_reads_and_other_encapsulations_are_refused():
 
 
 def test_launcher_starts_the_first_trial_as_the_protocol_needs():
-    from snn_nav.ros.launch import build_parser, first_trial_settings, ros_value, stack_commands
+    from snn_nav.ros.launch import build_parser, first_trial_settings, stack_commands
+    from snn_nav.ros.supervisor import ros_value
     assert first_trial_settings('S4', '2', None, None) == ('alternate', True)
     assert first_trial_settings('S4', '2', 0, 3) == ('random', False)
     assert ros_value('1') == "'1'" and ros_value(True) == 'true' and ros_value(0.5) == '0.5'
@@ -364,7 +368,7 @@ def node_classes():
 
 @pytest.mark.parametrize('name', sorted(node_classes()))
 def test_parameter_files_hold_every_declared_default(name):
-    from snn_nav.ros.launch import PARAMS_FILES, config_dir
+    from snn_nav.ros.supervisor import PARAMS_FILES, config_dir
     from snn_nav.ros.nodes.runtime import RUNTIME_PARAMETERS
     cls = node_classes()[name]
     data = yaml.safe_load((config_dir() / PARAMS_FILES[name]).read_text())

@@ -15,7 +15,7 @@ from std_msgs.msg import Float64MultiArray, String
 
 from sim_node.observation import Observation
 from snn_nav.experiments.qlearning import ACTION_NAMES, QLearningAgent, QLearningConfig
-from snn_nav.ros import launch
+from snn_nav.ros import supervisor
 from snn_nav.ros.nodes.qos import LATCHED_QOS, REWARD_READER_QOS, REWARD_WRITER_QOS, STREAM_QOS
 from snn_nav.snn.encoding import state_index
 from snn_nav.snn.rewards import GROUP_NAMES
@@ -53,7 +53,7 @@ def stop_cleanly(processes):
         _, stderr = process.communicate(timeout=15)
         assert process.returncode == 0, stderr
         assert 'Traceback' not in stderr, stderr
-        time.sleep(launch.GOODBYE_SETTLE_S)
+        time.sleep(supervisor.GOODBYE_SETTLE_S)
 
 
 def test_late_joining_controller_runs_and_the_graph_is_as_documented(ros_domain, spawn, python):
@@ -231,6 +231,35 @@ def test_unreadable_messages_are_skipped_with_a_warning_and_the_node_stays_up(
         assert controller.returncode == 0, stderr
         assert 'skipped a message: sensor_msgs/Range on /target/distance: range is nan' in stderr
         assert 'Vector3Stamped on /target/angle: truncated' in stderr
+
+
+def test_a_malformed_reward_is_skipped_naming_it_and_the_controller_goes_on(
+        ros_domain, spawn, python):
+    """A /reward of the wrong length, with foreign labels or with a NaN is skipped with a
+    warning: it is never paired with a step, and the controller does not die of it."""
+    with Probe(ros_domain) as probe:
+        probe.collect(Twist, m.CMD_VEL, STREAM_QOS)
+        rewards = probe.node.create_publisher(Float64MultiArray, m.REWARD,
+                                              REWARD_WRITER_QOS)
+        rewards.publish(m.reward_cdr([0.0] * 12))
+        controller = spawn(node(python, 'snn_nav.ros.nodes.controller'),
+                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        assert len(send_lidar_step(probe)) == 1            # acted; its reward is awaited
+        short = Float64MultiArray(data=[0.0] * 3)
+        foreign = m.labelled_array_cdr([0.0] * 12, [f'g{k}' for k in range(12)],
+                                       Float64MultiArray)
+        not_finite = m.reward_cdr([math.nan] + [0.0] * 11)
+        for bad in (short, foreign, not_finite, m.reward_cdr([0.0] * 12)[:40]):
+            rewards.publish(bad)
+            probe.spin_for(0.3)
+        rewards.publish(m.reward_cdr([0.0] * 12))              # the step's own reward
+        probe.spin_for(1.0)
+        assert controller.poll() is None
+        controller.send_signal(signal.SIGINT)
+        _, stderr = controller.communicate(timeout=15)
+        assert controller.returncode == 0, stderr
+        assert 'Traceback' not in stderr and '[FATAL]' not in stderr, stderr
+        assert 'skipped a message: std_msgs/Float64MultiArray on /reward' in stderr
 
 
 def test_an_answer_is_held_until_cmd_vel_has_a_subscriber(ros_domain, spawn, python):

@@ -25,7 +25,7 @@ import time
 from pathlib import Path
 
 from snn_nav.experiments.session import Session
-from snn_nav.ros.launch import realtime_scheduling
+from snn_nav.ros.supervisor import realtime_scheduling
 
 METHOD, SCENARIO, SEED = 'S4', '1', 0
 N_LEARN, N_TEST = 5, 5

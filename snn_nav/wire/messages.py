@@ -408,5 +408,10 @@ def reward_cdr(group_rewards):
 
 
 def rewards_from_cdr(data):
-    """The 12 group rewards of a serialized /reward message."""
-    return labelled_array_from_cdr(data, GROUP_NAMES, REWARD, Float64MultiArray)
+    """The 12 group rewards of a serialized /reward message (finite, or a ValueError:
+    a NaN reward would turn every weight it reaches into NaN)."""
+    values = labelled_array_from_cdr(data, GROUP_NAMES, REWARD, Float64MultiArray)
+    if not all(map(math.isfinite, values.tolist())):
+        raise ValueError(f'std_msgs/Float64MultiArray on {REWARD}: rewards {values.tolist()} '
+                         'are not all finite')
+    return values

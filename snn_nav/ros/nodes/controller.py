@@ -31,7 +31,8 @@ from sim_node.world import STEP_PX
 from snn_nav.experiments.methods import METHODS
 from snn_nav.experiments.session import build_learner
 from snn_nav.ros.background_file import BackgroundFileWriter
-from snn_nav.ros.nodes.qos import LATCHED_QOS, REWARD_READER_QOS, STREAM_QOS, subscribe_steps
+from snn_nav.ros.nodes.qos import (LATCHED_QOS, REWARD_READER_QOS, STREAM_QOS,
+                                   ThrottledWarning, subscribe_steps)
 from snn_nav.ros.nodes.runtime import BaseNode, Param, main as run_node
 from snn_nav.seeds import session_streams
 from snn_nav.snn import config
@@ -188,13 +189,22 @@ class SNNControllerNode(AgentNode):
         super().__init__('snn_controller')
         self.agent.warm_up()           # before the first step: no kernel loads in the loop
         self.pipeline = RewardPipeline()
+        self.reward_warnings = ThrottledWarning(self)
         self.create_subscription(Float64MultiArray, m.REWARD, self._on_reward,
                                  REWARD_READER_QOS, raw=True)
         self.rates_pub = self.create_publisher(Float32MultiArray, m.MOTOR_RATES, STREAM_QOS)
         self.spikes_pub = self.create_publisher(Float32MultiArray, m.SPIKE_COUNTS, STREAM_QOS)
 
-    def _on_reward(self, msg):
-        self.work(self.pipeline.add_reward(msg))
+    def _on_reward(self, data):
+        """A reward is read as it comes: one that cannot be read (wrong labels or
+        length, truncated, not finite) is skipped with a warning, and never reaches the
+        pipeline, where it would be paired with a step."""
+        try:
+            group_rewards = m.rewards_from_cdr(data)
+        except ValueError as error:
+            self.reward_warnings.warn(error)
+            return
+        self.work(self.pipeline.add_reward(group_rewards))
 
     def on_step(self, stamp_ns, parts):
         obs, event = m.step_from_parts(parts)
@@ -204,17 +214,17 @@ class SNNControllerNode(AgentNode):
         """Do the pipeline's due work: act (and answer), learn, or close the trial."""
         for kind, *args in due:
             if kind == 'learn':
-                reward_data, = args
+                group_rewards, = args
                 if self.trial_learning:
-                    self.agent.learn(m.rewards_from_cdr(reward_data))
+                    self.agent.learn(group_rewards)
             elif kind == 'act':
                 (obs, event), = args
                 self.enter_trial(event)
                 self.command(self.agent.act(obs, self.trial_learning))
             else:
-                (_, event), reward_data = args
+                (_, event), group_rewards = args
                 self.enter_trial(event)
-                self.close_trial(m.rewards_from_cdr(reward_data))
+                self.close_trial(group_rewards)
 
     def publish_introspection(self, step):
         if self.rates_pub.get_subscription_count():

@@ -36,6 +36,22 @@ REWARD_READER_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
 WARNING_INTERVAL_S = 1.0       # a topic's unreadable messages: one warning a second
 
 
+class ThrottledWarning:
+    """`warn(problem)`: one log line a second at most for the unreadable messages of
+    one topic (one instance per topic), a flood of bad messages is not a flood of log
+    lines. The problem names the topic: every `messages.*_from_cdr` error does."""
+
+    def __init__(self, node):
+        self.logger = node.get_logger()
+        self.warned_s = -math.inf
+
+    def warn(self, problem):
+        now_s = time.monotonic()
+        if now_s - self.warned_s >= WARNING_INTERVAL_S:
+            self.warned_s = now_s
+            self.logger.warning(f'skipped a message: {problem}')
+
+
 def subscribe_steps(node, step_parts, on_step, qos_of_part):
     """Raw subscriptions of `node` to `step_parts` (messages.StepPart), each message read as
     it comes and matched by stamp (messages.StepReader): on_step(stamp_ns, parts)
@@ -48,15 +64,13 @@ def subscribe_steps(node, step_parts, on_step, qos_of_part):
     reader = StepReader(step_parts)
 
     def receiver(step_part):
-        warned_s = [-math.inf]            # at most one warning a second per topic
+        warning = ThrottledWarning(node)
 
         def receive(data):
             try:
                 completed = reader.add(step_part, data)
             except ValueError as error:
-                if time.monotonic() - warned_s[0] >= WARNING_INTERVAL_S:
-                    warned_s[0] = time.monotonic()
-                    node.get_logger().warning(f'skipped a message: {error}')
+                warning.warn(error)
                 return
             for stamp_ns, parts in completed:
                 on_step(stamp_ns, parts)
