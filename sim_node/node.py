@@ -40,7 +40,7 @@ from visualization_msgs.msg import MarkerArray
 from sim_node.observation import PX_PER_M
 from sim_node.scenario import SCHEDULES, load_scenario
 from sim_node.world import STEP_LIMIT, Outcome, World
-from snn_nav.ros.nodes.qos import LATCHED_QOS, STREAM_QOS, VIEW_QOS
+from snn_nav.ros.nodes.qos import LATCHED_QOS, STREAM_QOS, VIEW_QOS, ThrottledWarning
 from snn_nav.ros.nodes.runtime import BaseNode, Param, main as run_node
 from snn_nav.ros.scheduling import Role
 from snn_nav.seeds import stream
@@ -104,6 +104,7 @@ class SimNode(BaseNode):
         markers_pub.publish(scenario_markers_cdr(self.scenario))
         self.path_pub = self.create_publisher(PathMessage, m.TRIAL_PATH, VIEW_QOS)
         self.robot_pub = self.create_publisher(MarkerArray, m.ROBOT_MARKERS, VIEW_QOS)
+        self.command_warnings = ThrottledWarning(self)
         self.create_subscription(Twist, m.CMD_VEL, self._on_command, STREAM_QOS, raw=True)
         self.create_service(Trigger, m.RESET_SERVICE, self._on_reset)
         self.add_on_set_parameters_callback(self._validate_parameters)
@@ -200,21 +201,24 @@ class SimNode(BaseNode):
 
     # --- inputs -------------------------------------------------------------------------
     def _on_command(self, data):
+        """A command that cannot be read, or that no step awaits, is skipped with a
+        warning (one a second at most)."""
         try:
             angular_z = m.angular_z_from_cdr(data)
         except ValueError as error:
-            self.get_logger().warning(f'ignored a command: {error}')
+            self.command_warnings.warn(error)
             return
         theta_deg = m.theta_from_angular_z(angular_z, self.period_s)
         if not math.isfinite(theta_deg):
-            self.get_logger().warning(f'ignored a command with angular.z={angular_z}')
+            self.command_warnings.warn(f'{m.CMD_VEL}: angular.z {angular_z} is no steering '
+                                       'angle')
             return
         if self.params['mode'] == 'realtime':
             self.latest_command = (theta_deg, self.get_clock().now().nanoseconds)
             return
         if not self.awaiting_command or self.held_theta_deg is not None:
-            self.get_logger().warning('ignored a command: no step is awaiting one (answer '
-                                      'each stamp once)')
+            self.command_warnings.warn(f'{m.CMD_VEL}: no step is awaiting a command (answer '
+                                       'each stamp once)')
             return
         if self.params['paused']:
             self.held_theta_deg = theta_deg

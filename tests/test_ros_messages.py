@@ -112,11 +112,16 @@ def test_theta_of_up_to_15_digits_survives_twist_exactly(theta_deg, period_s):
     assert m.theta_from_angular_z(m.angular_z_from_cdr(data), period_s) == theta_deg
 
 
-@given(st.floats(allow_nan=False), st.floats(allow_nan=False))
+@given(st.floats(allow_nan=False), st.floats())
 def test_the_command_reader_reads_angular_z_of_any_twist(linear_x, angular_z):
+    """Any finite yaw rate; an infinite or NaN one is refused, naming it."""
     twist = Twist()
     twist.linear.x, twist.angular.z = linear_x, angular_z
-    assert m.angular_z_from_cdr(serialize_message(twist)) == angular_z
+    if math.isfinite(angular_z):
+        assert m.angular_z_from_cdr(serialize_message(twist)) == angular_z
+    else:
+        with pytest.raises(ValueError, match='Twist on /cmd_vel: angular.z is'):
+            m.angular_z_from_cdr(serialize_message(twist))
 
 
 @given(st.floats(-180.0, 180.0).filter(lambda t: t == 0.0 or abs(t) > 1e-300),

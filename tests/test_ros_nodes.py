@@ -135,7 +135,7 @@ def test_a_malformed_command_is_ignored_naming_it_and_the_next_one_steps(ros_dom
         sim.send_signal(signal.SIGINT)
         _, stderr = sim.communicate(timeout=15)
         assert sim.returncode == 0, stderr
-        assert 'ignored a command: geometry_msgs/Twist on /cmd_vel: truncated' in stderr
+        assert 'skipped a message: geometry_msgs/Twist on /cmd_vel: truncated' in stderr
 
 
 @pytest.mark.parametrize('param,problem', [

@@ -6,7 +6,8 @@ speed. Messages that begin with a stamp (a `std_msgs/Header`, or
 `rosgraph_msgs/Clock`'s `builtin_interfaces/Time`) carry it in their first 8 CDR bytes;
 a message without one (String, Twist, Float32MultiArray) is logged at the latest
 stamp seen before it, which is what `ros2 bag record --use-sim-time` does with /clock.
-A zero stamp means "not set" and is treated as no stamp.
+A zero stamp means "not set" and is treated as no stamp; a negative one (a Time with
+negative seconds) is a ValueError: MCAP log times count from 0.
 """
 from snn_nav.bags.schema import ros2msg_definition
 from snn_nav.wire.cdr import leading_stamp_ns
@@ -35,6 +36,8 @@ class MessageClock:
         if type_name not in self._stamped:
             self._stamped[type_name] = leads_with_stamp(type_name)
         stamp_ns = leading_stamp_ns(data, type_name) if self._stamped[type_name] else 0
+        if stamp_ns < 0:
+            raise ValueError(f'{type_name}: stamp {stamp_ns} ns is before 0, no log time')
         if stamp_ns == 0:
             return self.latest_ns
         self.latest_ns = max(self.latest_ns, stamp_ns)

@@ -102,6 +102,8 @@ class CdrReader:
     def time_ns(self, field='stamp'):
         """A builtin_interfaces/Time (int32 sec, uint32 nanosec) in nanoseconds."""
         sec, nanosec = self._layouts.time.unpack_from(self.data, self._take(8, 4, field))
+        if nanosec >= _NS_PER_S:
+            raise ValueError(f'{self.what}: {field}.nanosec is {nanosec}, not below 10^9')
         return sec * _NS_PER_S + nanosec
 
     def string(self, field):

@@ -11,21 +11,34 @@ Float64MultiArray, which has no stamp). Lockstep exactness rests on two rules:
 Per topic, DDS reliable delivery keeps order, so steps complete in stamp order.
 StepAssembler matches the stamped parts; RewardPipeline pairs the SNN's steps with
 its rewards.
+
+A stranger's messages on the step topics (garbage, or stamps of no real step) never
+hold the real steps back: only a complete step (every stamped part at one stamp)
+moves the last delivered stamp on, so a part alone never does; a part stamped more
+than MAX_LEAD_NS ahead of the last delivered step is refused, so a forged step far
+ahead cannot make the real ones look delivered; and at most MAX_PENDING incomplete
+stamps are kept (the farthest ahead go first), so a flood of them costs no memory.
 """
 from collections import deque
+
+# A real stack's next step is a period or a few lost ones ahead; an hour of stamps is not.
+MAX_LEAD_NS = 3600 * 10 ** 9
+MAX_PENDING = 64        # incomplete steps held (a real stack has one or two at a time)
 
 
 class StepAssembler:
     """Collects the parts of each step; `add` returns the steps it completed, in order.
 
     stamped: names of the parts that carry the step's stamp (ns).
-    A delivered step is (stamp_ns, {part: value}).
+    A delivered step is (stamp_ns, {part: value}). A part stamped more than
+    max_lead_ns after the last delivered step is a ValueError.
     """
 
-    def __init__(self, stamped):
+    def __init__(self, stamped, max_lead_ns=MAX_LEAD_NS):
         self.stamped = tuple(stamped)
         if not self.stamped:
             raise ValueError('a step needs at least one stamped part')
+        self.max_lead_ns = max_lead_ns
         self.last_stamp_ns = None
         self._pending = {}
 
@@ -34,11 +47,17 @@ class StepAssembler:
             raise ValueError(f'unknown part {part!r}; parts: {self.stamped}')
         if stamp_ns is None:
             raise ValueError(f'part {part!r} is stamped: give its stamp_ns')
-        if self.last_stamp_ns is not None and stamp_ns <= self.last_stamp_ns:
-            return []                       # delivered (or passed over) already
+        if self.last_stamp_ns is not None:
+            if stamp_ns <= self.last_stamp_ns:
+                return []                   # delivered (or passed over) already
+            if stamp_ns - self.last_stamp_ns > self.max_lead_ns:
+                raise ValueError(f'stamp {stamp_ns} ns is more than {self.max_lead_ns} ns '
+                                 f'after the last step\'s, {self.last_stamp_ns} ns')
         parts = self._pending.setdefault(stamp_ns, {})
         parts.setdefault(part, value)
         if len(parts) < len(self.stamped):
+            if len(self._pending) > MAX_PENDING:
+                del self._pending[max(self._pending)]
             return []
         # Only this stamp can have just completed; the older ones still pending never will.
         del self._pending[stamp_ns]

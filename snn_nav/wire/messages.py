@@ -115,13 +115,18 @@ def observation_cdr(obs, stamp_ns_):
 
 def scan_sectors_from_cdr(data, topic=ULTRASONIC):
     """The five sector ranges of a serialized LaserScan of any beam count (scan_sectors)."""
-    reader = CdrReader(data, f'sensor_msgs/LaserScan on {topic}')
+    what = f'sensor_msgs/LaserScan on {topic}'
+    reader = CdrReader(data, what)
     reader.header()
     angle_min_rad, _, angle_increment_rad, _, _, range_min_m, range_max_m = reader.float32s(
         7, 'angle_min..range_max')
     ranges_m = reader.float32_sequence('ranges')
     reader.skip_sequence(4, 'intensities')
-    return reduce_scan(ranges_m, angle_min_rad, angle_increment_rad, range_min_m, range_max_m)
+    try:
+        return reduce_scan(ranges_m, angle_min_rad, angle_increment_rad, range_min_m,
+                           range_max_m)
+    except ValueError as error:
+        raise ValueError(f'{what}: {error}') from None
 
 
 def distance_from_cdr(data, topic=TARGET_DISTANCE):
@@ -174,9 +179,12 @@ def twist_cdr(theta_deg, speed_m_s, period_s):
 
 def angular_z_from_cdr(data, topic=CMD_VEL):
     """angular.z (rad/s) of a serialized geometry_msgs/Twist: the steering of a step
-    (linear.x is the robot's constant speed, which the world fixes)."""
-    _, _, _, _, _, angular_z = CdrReader(data, f'geometry_msgs/Twist on {topic}').float64s(
-        6, 'linear, angular')
+    (linear.x is the robot's constant speed, which the world fixes); finite, or a
+    ValueError."""
+    what = f'geometry_msgs/Twist on {topic}'
+    _, _, _, _, _, angular_z = CdrReader(data, what).float64s(6, 'linear, angular')
+    if not math.isfinite(angular_z):
+        raise ValueError(f'{what}: angular.z is {angular_z}, not a finite yaw rate')
     return angular_z
 
 
@@ -228,14 +236,19 @@ class OdomReading(NamedTuple):
 
 
 def odometry_from_cdr(data, topic=ODOM):
-    """The OdomReading of a serialized nav_msgs/Odometry."""
-    reader = CdrReader(data, f'nav_msgs/Odometry on {topic}')
+    """The OdomReading of a serialized nav_msgs/Odometry (finite, or a ValueError: a
+    trial's path is made of them)."""
+    what = f'nav_msgs/Odometry on {topic}'
+    reader = CdrReader(data, what)
     reader.header()
     reader.string('child_frame_id')
     x_m, y_m, _, _, _, z, w = reader.float64s(7, 'pose.pose')
     reader.skip(36 + 3, 8, 'pose.covariance, twist.twist.linear')
     _, _, angular_z = reader.float64s(3, 'twist.twist.angular')
     reader.skip(36, 8, 'twist.covariance')
+    if not all(map(math.isfinite, (x_m, y_m, z, w, angular_z))):
+        raise ValueError(f'{what}: position ({x_m}, {y_m}), orientation z, w ({z}, {w}) or '
+                         f'angular.z {angular_z} is not finite')
     return OdomReading((x_m * PX_PER_M, y_m * PX_PER_M), angular_z, 2.0 * math.atan2(z, w))
 
 
@@ -288,8 +301,12 @@ class StepPart(NamedTuple):
     topic: str
     read: object                # serialized CDR -> the part's value
 
+    @property
+    def what(self):
+        return f'{self.message_type.__name__} on {self.topic}'
+
     def stamp_ns(self, data):
-        return leading_stamp_ns(data, f'{self.message_type.__name__} on {self.topic}')
+        return leading_stamp_ns(data, self.what)
 
 
 class StepReader:
@@ -302,9 +319,13 @@ class StepReader:
 
     def add(self, step_part, data):
         """The steps `data` (a message of `step_part`) completes: [(stamp_ns, {part:
-        value})]. An unreadable message is a ValueError that names it."""
+        value})]. An unreadable message, or one stamped too far ahead (lockstep), is a
+        ValueError that names it."""
         value, stamp_ns = step_part.read(data), step_part.stamp_ns(data)
-        return self.assembler.add(step_part.part, value, stamp_ns)
+        try:
+            return self.assembler.add(step_part.part, value, stamp_ns)
+        except ValueError as error:
+            raise ValueError(f'{step_part.what}: {error}') from None
 
 
 # The stamped messages that make one control step, matched by stamp. Each is read as it
@@ -347,9 +368,20 @@ def text_from_cdr(data, topic):
     return CdrReader(data, f'std_msgs/String on {topic}').string('data')
 
 
+def count_from_cdr(data, topic):
+    """The data of a serialized std_msgs/UInt32."""
+    return CdrReader(data, f'std_msgs/UInt32 on {topic}').uint32('data')
+
+
 def trial_state_from_cdr(data, topic=TRIAL_STATE):
     """The conductor's state dict of a serialized /trial/state."""
-    return yaml.safe_load(text_from_cdr(data, topic))
+    try:
+        state = yaml.safe_load(text_from_cdr(data, topic))
+    except yaml.YAMLError as error:
+        raise ValueError(f'std_msgs/String on {topic}: not YAML ({error})') from None
+    if not isinstance(state, dict):
+        raise ValueError(f'std_msgs/String on {topic}: {state!r} is not a mapping')
+    return state
 
 
 # --- labelled arrays ------------------------------------------------------------------

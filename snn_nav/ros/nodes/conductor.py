@@ -33,7 +33,7 @@ from sim_node.scenario import load_scenario
 from snn_nav.bags.trial_rebuild import TrialRebuilder
 from snn_nav.experiments.methods import METHODS, method_config
 from snn_nav.experiments.session import movement_threshold_deg, session_phases, session_result
-from snn_nav.ros.nodes.qos import LATCHED_QOS, STREAM_QOS, subscribe_steps
+from snn_nav.ros.nodes.qos import LATCHED_QOS, STREAM_QOS, ThrottledWarning, subscribe_steps
 from snn_nav.ros.nodes.runtime import BaseNode, Param, main as run_node
 from snn_nav.ros.scheduling import Role
 from snn_nav.snn import config
@@ -87,9 +87,12 @@ class ConductorNode(BaseNode):
         self.session_wall_s = 0.0      # from resuming trial 1 to the last outcome
         self.report = ''               # the line for the log of the trial just ended
         subscribe_steps(self, m.TRIAL_RECORD_PARTS, self.on_step, lambda part: STREAM_QOS)
-        self.create_subscription(UInt32, f'/{self.controller}/trials_ended',
-                                 self._on_trials_ended, LATCHED_QOS)
+        self.trials_ended_topic = f'/{self.controller}/trials_ended'
+        self.trials_ended_warnings = ThrottledWarning(self)
+        self.create_subscription(UInt32, self.trials_ended_topic, self._on_trials_ended,
+                                 LATCHED_QOS, raw=True)
         self.recorded_topics = set()   # what the recorder's bag holds messages of
+        self.recorded_warnings = ThrottledWarning(self)
         if p['recorder']:
             self.create_subscription(String, f'/{p["recorder"]}/topics_with_messages',
                                      self._on_recorded, LATCHED_QOS, raw=True)
@@ -119,7 +122,10 @@ class ConductorNode(BaseNode):
 
     def _on_recorded(self, data):
         topic = f'/{self.params["recorder"]}/topics_with_messages'
-        self.recorded_topics = set(m.text_from_cdr(data, topic).split('\n'))
+        try:
+            self.recorded_topics = set(m.text_from_cdr(data, topic).split('\n'))
+        except ValueError as error:
+            self.recorded_warnings.warn(error)
 
     def recorder_ready(self):
         """The recorder subscribes every per-step topic, and its bag already holds trial
@@ -232,8 +238,21 @@ class ConductorNode(BaseNode):
                                                      self.movement_threshold_deg))
 
     # --- the end ------------------------------------------------------------------------
-    def _on_trials_ended(self, msg):
-        self.trials_ended = msg.data
+    def _on_trials_ended(self, data):
+        """The controller's count of closed trials; one that cannot be read, or that no
+        controller of this plan can send (more trials than planned, or fewer than before),
+        is skipped with a warning."""
+        try:
+            trials_ended = m.count_from_cdr(data, self.trials_ended_topic)
+        except ValueError as error:
+            self.trials_ended_warnings.warn(error)
+            return
+        if trials_ended > len(self.plan) or trials_ended < (self.trials_ended or 0):
+            self.trials_ended_warnings.warn(
+                f'{self.trials_ended_topic}: {trials_ended} trials ended, after '
+                f'{self.trials_ended} of {len(self.plan)} planned')
+            return
+        self.trials_ended = trials_ended
         self._finish_when_closed()
 
     def _finish_when_closed(self):

@@ -39,17 +39,19 @@ WARNING_INTERVAL_S = 1.0       # a topic's unreadable messages: one warning a se
 class ThrottledWarning:
     """`warn(problem)`: one log line a second at most for the unreadable messages of
     one topic (one instance per topic), a flood of bad messages is not a flood of log
-    lines. The problem names the topic: every `messages.*_from_cdr` error does."""
+    lines. The problem names the topic: every `messages.*_from_cdr` error does.
+    done: what became of the message."""
 
-    def __init__(self, node):
+    def __init__(self, node, done='skipped a message'):
         self.logger = node.get_logger()
+        self.done = done
         self.warned_s = -math.inf
 
     def warn(self, problem):
         now_s = time.monotonic()
         if now_s - self.warned_s >= WARNING_INTERVAL_S:
             self.warned_s = now_s
-            self.logger.warning(f'skipped a message: {problem}')
+            self.logger.warning(f'{self.done}: {problem}')
 
 
 def subscribe_steps(node, step_parts, on_step, qos_of_part):

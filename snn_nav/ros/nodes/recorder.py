@@ -26,7 +26,7 @@ from std_msgs.msg import String
 
 from snn_nav.bags.schema import SchemaError, message_class
 from snn_nav.bags.writer import BagWriteError, BagWriter, offered_qos
-from snn_nav.ros.nodes.qos import LATCHED_QOS
+from snn_nav.ros.nodes.qos import LATCHED_QOS, ThrottledWarning
 from snn_nav.ros.nodes.runtime import THREAD_SCHEDULING, Param, stop_requests
 from snn_nav.ros.scheduling import Role, check_thread_scheduling, schedule_threads, thread_ids
 from snn_nav.wire import messages as m
@@ -87,6 +87,7 @@ class RecorderNode(Node):
                                 flush_period_s=self.get_parameter('flush_period_s').value)
         self.message_clock = MessageClock()
         self.recorded = {}           # topic -> subscription
+        self.stamp_warnings = {}     # topic -> ThrottledWarning
         self.with_messages = set()   # topics that have had a message
         self.status_pub = self.create_publisher(String, '~/topics_with_messages',
                                                 LATCHED_QOS)
@@ -120,13 +121,21 @@ class RecorderNode(Node):
                 self.get_logger().warning(f'not recording {topic}: {error}')
                 self.excluded.add(topic)
                 continue
+            self.stamp_warnings[topic] = ThrottledWarning(self, 'logged at the latest stamp')
             self.recorded[topic] = self.create_subscription(
                 kind, topic, partial(self.on_message, topic, type_name),
                 subscription_qos(publisher_qos, self.queue_depth), raw=True)
             self.get_logger().info(f'recording {topic} [{type_name}]')
 
     def on_message(self, topic, type_name, data):
-        self.guarded(self.writer.write, topic, data, self.message_clock.time_ns(type_name, data))
+        """Record the message as it came; one whose stamp cannot be read is logged at
+        the latest stamp seen, with a warning."""
+        try:
+            log_time_ns = self.message_clock.time_ns(type_name, data)
+        except ValueError as error:
+            self.stamp_warnings[topic].warn(f'{topic}: {error}')
+            log_time_ns = self.message_clock.latest_ns
+        self.guarded(self.writer.write, topic, data, log_time_ns)
         if topic not in self.with_messages:
             self.with_messages.add(topic)
             self.status_pub.publish(m.text_cdr('\n'.join(sorted(self.with_messages))))
