@@ -131,10 +131,9 @@ def main():
                     published += 1
                 except RCLError:         # Fast DDS refuses some headers at the writer
                     pass
-            if published % 1000 < len(publishers):
-                print(f'garbage publisher: published {published} messages', flush=True)
             rclpy.spin_once(node, timeout_sec=PERIOD_S)
     finally:
+        print(f'garbage publisher: published {published} messages', flush=True)
         node.destroy_node()
         rclpy.try_shutdown()
     return 0

@@ -33,7 +33,8 @@ from sim_node.scenario import load_scenario
 from snn_nav.bags.trial_rebuild import TrialRebuilder
 from snn_nav.experiments.methods import METHODS, method_config
 from snn_nav.experiments.session import movement_threshold_deg, session_phases, session_result
-from snn_nav.ros.nodes.qos import LATCHED_QOS, STREAM_QOS, ThrottledWarning, subscribe_steps
+from snn_nav.ros.nodes.qos import (LATCHED_QOS, LATCHED_READER_QOS, STREAM_QOS,
+                                   ThrottledWarning, subscribe_steps)
 from snn_nav.ros.nodes.runtime import BaseNode, Param, main as run_node
 from snn_nav.ros.scheduling import Role
 from snn_nav.snn import config
@@ -90,12 +91,12 @@ class ConductorNode(BaseNode):
         self.trials_ended_topic = f'/{self.controller}/trials_ended'
         self.trials_ended_warnings = ThrottledWarning(self)
         self.create_subscription(UInt32, self.trials_ended_topic, self._on_trials_ended,
-                                 LATCHED_QOS, raw=True)
+                                 LATCHED_READER_QOS, raw=True)
         self.recorded_topics = set()   # what the recorder's bag holds messages of
         self.recorded_warnings = ThrottledWarning(self)
         if p['recorder']:
             self.create_subscription(String, f'/{p["recorder"]}/topics_with_messages',
-                                     self._on_recorded, LATCHED_QOS, raw=True)
+                                     self._on_recorded, LATCHED_READER_QOS, raw=True)
         self.state_pub = self.create_publisher(String, m.TRIAL_STATE, LATCHED_QOS)
         self.sim_params = AsyncParameterClient(self, m.SIM_NODE)
         self.controller_params = AsyncParameterClient(self, self.controller)

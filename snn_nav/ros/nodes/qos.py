@@ -31,6 +31,10 @@ REWARD_WRITER_QOS = LATCHED_QOS
 REWARD_READER_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
                                history=HistoryPolicy.KEEP_ALL,
                                durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# A reader of a latched topic whose every message counts (the conductor's trials_ended,
+# topics_with_messages): keep-all, so a stranger's messages on the topic never push the
+# real one out of a depth-1 history before it is taken.
+LATCHED_READER_QOS = REWARD_READER_QOS
 
 
 WARNING_INTERVAL_S = 1.0       # a topic's unreadable messages: one warning a second
