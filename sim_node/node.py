@@ -42,6 +42,7 @@ from sim_node.scenario import SCHEDULES, load_scenario
 from sim_node.world import STEP_LIMIT, Outcome, World
 from snn_nav.ros.nodes.qos import LATCHED_QOS, STREAM_QOS, VIEW_QOS
 from snn_nav.ros.nodes.runtime import BaseNode, Param, main as run_node
+from snn_nav.ros.nodes.sole_publisher import SolePublisherWatch
 from snn_nav.ros.scheduling import Role
 from snn_nav.seeds import stream
 from snn_nav.wire import messages as m
@@ -105,6 +106,7 @@ class SimNode(BaseNode):
         self.path_pub = self.create_publisher(PathMessage, m.TRIAL_PATH, VIEW_QOS)
         self.robot_pub = self.create_publisher(MarkerArray, m.ROBOT_MARKERS, VIEW_QOS)
         self.create_subscription(Twist, m.CMD_VEL, self._on_command, STREAM_QOS, raw=True)
+        SolePublisherWatch(self, [m.CMD_VEL])      # one controller drives the robot
         self.create_service(Trigger, m.RESET_SERVICE, self._on_reset)
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._parameters_set)

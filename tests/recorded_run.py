@@ -47,24 +47,29 @@ def reward_of(stamp_index):
     return [0.25 * stamp_index + 0.125 * group for group in range(len(GROUP_NAMES))]
 
 
-def write_run_bag(path, with_clock=False, movement_threshold_deg=1.0, with_scans=False):
+def write_run_bag(path, with_clock=False, movement_threshold_deg=1.0, with_scans=False,
+                  namespace=''):
     """The run above as a bag at `path`; returns the number of messages written.
 
     movement_threshold_deg=None writes /trial/state without it, as conductors once did;
-    with_scans adds each step's /ultrasonic (RANGES_M).
+    with_scans adds each step's /ultrasonic (RANGES_M); namespace: the session's
+    (/NS/odom, ...; '' for the root).
     """
     clock = MessageClock()
     with BagWriter(path) as bag:
+        def add(topic, type_name, qos):
+            bag.add_topic(m.full_name(namespace, topic), type_name, [qos])
+
         for topic, type_name in TOPIC_TYPES.items():
-            qos = offered_qos(depth=1, durability='transient_local') \
-                if topic in LATCHED else offered_qos(history='keep_all')
-            bag.add_topic(topic, type_name, [qos])
+            add(topic, type_name, offered_qos(depth=1, durability='transient_local')
+                if topic in LATCHED else offered_qos(history='keep_all'))
         if with_clock:
-            bag.add_topic(m.CLOCK, CLOCK_TYPE, [offered_qos()])
+            add(m.CLOCK, CLOCK_TYPE, offered_qos())
         if with_scans:
-            bag.add_topic(m.ULTRASONIC, SCAN_TYPE, [offered_qos(history='keep_all')])
+            add(m.ULTRASONIC, SCAN_TYPE, offered_qos(history='keep_all'))
 
         def write(topic, data):
+            topic = m.full_name(namespace, topic)
             bag.write(topic, data, clock.time_ns(bag.topics[topic], data))
 
         text = (resources.files('sim_node') / 'scenarios' / 'scenario1.yaml').read_text()

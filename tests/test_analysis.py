@@ -86,6 +86,25 @@ def test_a_bag_cut_short_is_analysed_as_far_as_it_goes(tmp_path, capsys):
         == EXPECTED_TRIALS
 
 
+def test_a_bag_recorded_in_a_namespace_analyses_as_one_recorded_in_the_root(tmp_path):
+    root, spaced = tmp_path / 'root.mcap', tmp_path / 'spaced.mcap'
+    write_run_bag(root)
+    write_run_bag(spaced, namespace='/lab/robot_2')
+    summary, spaced_summary = analyze(root).summary, analyze(spaced).summary
+    assert spaced_summary['trials'] == EXPECTED_TRIALS
+    assert spaced_summary['movement_threshold_source'] == '/trial/state'
+    assert {**spaced_summary, 'bag': None} == {**summary, 'bag': None}
+
+
+def test_a_bag_of_two_namespaced_sessions_asks_for_one(tmp_path, capsys):
+    bag = tmp_path / 'two.mcap'
+    with BagWriter(bag) as writer:
+        for namespace in ('/a', '/b'):
+            writer.add_topic(f'{namespace}/scenario/map', 'std_msgs/msg/String')
+    assert snn_nav(['analyze', str(bag), '--out', str(tmp_path / 'out')]) == 2
+    assert 'holds the sessions of namespaces /a, /b' in capsys.readouterr().err
+
+
 def test_bags_that_cannot_be_analysed_say_why(tmp_path, capsys):
     not_a_bag = tmp_path / 'notes.mcap'
     not_a_bag.write_text('not a bag')

@@ -6,7 +6,7 @@ from PIL import Image
 
 from recorded_run import RANGES_M, START_PX, write_run_bag
 from snn_nav.bags.animation import FRAME_TOPICS, frames
-from snn_nav.bags.reader import read_bag
+from snn_nav.bags.recorded import read_session
 from snn_nav.cli import main as snn_nav
 
 
@@ -18,7 +18,7 @@ def run_bag(tmp_path):
 
 
 def test_every_stride_th_step_and_each_trial_s_last_is_a_frame(run_bag):
-    selected = frames(read_bag(run_bag, FRAME_TOPICS), stride=2)
+    selected = frames(read_session(run_bag, FRAME_TOPICS), stride=2)
     # steps 0-3 of trial 1 (a collision), 0-2 of trial 2 (an arrival), 0 of trial 3
     assert [frame.caption for frame in selected] == [
         'trial 1/3 (learning), step 0, theta +0.0 deg',

@@ -74,7 +74,7 @@ def test_late_joining_controller_runs_and_the_graph_is_as_documented(ros_domain,
                          'a second trial (auto_reset after a 5-step limit)')
         def documented():       # the graph is learnt by discovery: it may still lag
             types = dict(probe.node.get_topic_names_and_types())
-            return {topic: types.get(topic) for topic in EXPECTED_TYPES}
+            return {topic: types.get(m.full_name('', topic)) for topic in EXPECTED_TYPES}
         try:
             probe.spin_until(lambda: documented() == {topic: [kind] for topic, kind
                                                       in EXPECTED_TYPES.items()},

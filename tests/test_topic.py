@@ -100,31 +100,34 @@ def test_a_type_without_a_python_class_here_is_one_line(ros_domain, spawn, tmp_p
                    'visualization_msgs.msg.MarkerArray installed\n')
 
 
-# Beside a running stack: the launcher runs the verbs in its namespace and environment,
-# each output after a '== NAME' line.
+# Beside a running stack, in its namespace (--namespace lab: every topic under /lab): the
+# launcher runs the verbs in its network namespace and environment, each output after a
+# '== NAME' line.
 VERBS = {
-    'state': 'snn-nav topic echo /trial/state --once',     # the loop is live: all nodes up
+    'state': 'snn-nav topic echo /lab/trial/state --once',  # the loop is live: all nodes up
     'list': 'snn-nav topic list -t',
-    'info': 'snn-nav topic info -v /trial/state',
-    'scan': 'snn-nav topic echo /ultrasonic --once',
-    'position': 'snn-nav topic echo /odom --once --field pose.pose.position',
-    'hz': 'snn-nav topic hz /odom --count 2',
+    'info': 'snn-nav topic info -v /lab/trial/state',
+    'scan': 'snn-nav topic echo /lab/ultrasonic --once',
+    'position': 'snn-nav topic echo /lab/odom --once --field pose.pose.position',
+    'hz': 'snn-nav topic hz /lab/odom --count 2',
 }
 BESIDE = ' && '.join(f'echo "== {name}" && {command}' for name, command in VERBS.items())
-LISTED = ['/clock [rosgraph_msgs/msg/Clock]', '/cmd_vel [geometry_msgs/msg/Twist]',
-          '/odom [nav_msgs/msg/Odometry]', '/robot/markers [visualization_msgs/msg/MarkerArray]',
-          '/scenario/map [std_msgs/msg/String]',
-          '/scenario/markers [visualization_msgs/msg/MarkerArray]',
-          '/target/angle [geometry_msgs/msg/Vector3Stamped]',
-          '/target/distance [sensor_msgs/msg/Range]',
-          '/trial/outcome [diagnostic_msgs/msg/DiagnosticArray]', '/trial/path [nav_msgs/msg/Path]',
-          '/trial/state [std_msgs/msg/String]', '/ultrasonic [sensor_msgs/msg/LaserScan]']
+LISTED = ['/lab/clock [rosgraph_msgs/msg/Clock]', '/lab/cmd_vel [geometry_msgs/msg/Twist]',
+          '/lab/odom [nav_msgs/msg/Odometry]',
+          '/lab/robot/markers [visualization_msgs/msg/MarkerArray]',
+          '/lab/scenario/map [std_msgs/msg/String]',
+          '/lab/scenario/markers [visualization_msgs/msg/MarkerArray]',
+          '/lab/target/angle [geometry_msgs/msg/Vector3Stamped]',
+          '/lab/target/distance [sensor_msgs/msg/Range]',
+          '/lab/trial/outcome [diagnostic_msgs/msg/DiagnosticArray]',
+          '/lab/trial/path [nav_msgs/msg/Path]', '/lab/trial/state [std_msgs/msg/String]',
+          '/lab/ultrasonic [sensor_msgs/msg/LaserScan]']
 
 
 def test_the_verbs_beside_a_running_stack_print_what_it_publishes(ros_domain, spawn, tmp_path):
     process = spawn([sys.executable, '-m', 'snn_nav.ros.launch', '--method', 'Q', '--scenario',
                      '1', '--seed', '2', '--learn', '100000', '--test', '0', '--out',
-                     str(tmp_path), '--beside', BESIDE],
+                     str(tmp_path), '--namespace', 'lab', '--beside', BESIDE],
                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     log = []
     for line in process.stderr:
@@ -143,7 +146,8 @@ def test_the_verbs_beside_a_running_stack_print_what_it_publishes(ros_domain, sp
     listing = printed['list'].splitlines()
     assert [line for line in LISTED if line not in listing] == [], printed['list']
     assert re.match(r'Type: std_msgs/msg/String\n\nPublisher count: 1\n\n'
-                    r'Node name: conductor\nNode namespace: /\n', printed['info']), printed['info']
+                    r'Node name: conductor\nNode namespace: /lab\n', printed['info']), \
+        printed['info']
     assert '  Durability: TRANSIENT_LOCAL\n' in printed['info']
     assert printed['scan'].endswith('---\n')
     scan, = yaml.safe_load_all(printed['scan'].removesuffix('---\n'))

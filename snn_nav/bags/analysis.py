@@ -22,9 +22,9 @@ from std_msgs.msg import Float32MultiArray, Float64MultiArray
 
 from sim_node.scenario import ScenarioError
 from snn_nav.bags.animation import FRAME_TOPICS, animate, animation_writer
-from snn_nav.bags.reader import BagReadError, read_bag
+from snn_nav.bags.reader import BagReadError
 from snn_nav.bags.recorded import (NS_PER_S, AnalysisError, control_period_s, matched_steps,
-                                   recorded_scenario, trial_states)
+                                   read_session, recorded_scenario, trial_states)
 from snn_nav.bags.trial_rebuild import TrialRebuilder
 from snn_nav.experiments.plots import plt, trajectory_figure
 from snn_nav.experiments.session import percent_text, phase_metrics
@@ -51,10 +51,10 @@ def movement_threshold(states, override_deg=None):
     recorded = {state['movement_threshold_deg'] for state in states.values()
                 if 'movement_threshold_deg' in state}
     if len(recorded) > 1:
-        raise AnalysisError(f'{m.TRIAL_STATE} gives several movement thresholds '
+        raise AnalysisError(f'{m.topic_text(m.TRIAL_STATE)} gives several movement thresholds '
                             f'{sorted(recorded)}: is this one run?')
     if recorded:
-        return recorded.pop(), m.TRIAL_STATE
+        return recorded.pop(), m.topic_text(m.TRIAL_STATE)
     return SteeringConfig.movement_threshold_deg, 'default'
 
 
@@ -140,7 +140,7 @@ def analyze(bag_path, movement_threshold_deg=None):
     movement_threshold_deg: None counts steering movements with the bag's own threshold
     (/trial/state), or 1 deg (the presets') in a bag that lacks it; a number overrides.
     """
-    bag = read_bag(bag_path, ANALYSED_TOPICS)
+    bag = read_session(bag_path, ANALYSED_TOPICS)
     try:
         return _analysis(bag, movement_threshold_deg)
     except (AnalysisError, ScenarioError):
@@ -208,7 +208,7 @@ def cli_analyze(args):
         return 2
     if writer is not None:
         try:
-            animate(read_bag(args.bag, FRAME_TOPICS), args.animate, writer, args.stride)
+            animate(read_session(args.bag, FRAME_TOPICS), args.animate, writer, args.stride)
         except AnalysisError as error:
             print(f'snn-nav analyze: {error}', file=sys.stderr)
             return 2

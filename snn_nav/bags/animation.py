@@ -63,7 +63,7 @@ def frames(bag, stride):
     """The Frames of a bag: every `stride`-th step, and the last step of each trial."""
     steps = matched_steps(bag, FRAME_PARTS)
     if not steps:
-        topics = ', '.join(part.topic for part in FRAME_PARTS)
+        topics = ', '.join(m.topic_text(part.topic) for part in FRAME_PARTS)
         raise AnalysisError(f'bag {bag.path} holds no step to draw (its {topics} of one stamp)')
     period_s = control_period_s([stamp for stamp, _ in steps]) or 1.0
     states = trial_states(bag)

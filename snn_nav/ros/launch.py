@@ -13,7 +13,7 @@ from sim_node.scenario import load_scenario
 from snn_nav.cli import add_session_arguments
 from snn_nav.experiments.session import session_phases
 from snn_nav.ros.supervisor import add_stack_arguments, node_command, run_stack
-from snn_nav.wire.messages import controller_node_name
+from snn_nav.wire.messages import SESSION_TOPICS, controller_node_name
 
 
 def first_trial_settings(method, scenario, n_learn, n_test):
@@ -80,7 +80,7 @@ def main(argv=None):
         Path(args.out).mkdir(parents=True, exist_ok=True)
         (Path(args.out) / 'agent.npz').unlink(missing_ok=True)
     return run_stack('run_experiment', 'snn_nav.ros.launch', argv, args, stack_commands,
-                     controller_node_name(args.method), prepare)
+                     controller_node_name(args.method), prepare, SESSION_TOPICS)
 
 
 if __name__ == '__main__':

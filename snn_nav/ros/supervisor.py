@@ -23,11 +23,17 @@ same namespace, with the same environment (ROS_DOMAIN_ID and all) and this Pytho
 scripts first on PATH, so `--isolated --beside 'snn-nav topic hz /odom'` watches a
 stack no other process can see. Its end does not stop the stack; the stack's end
 stops it (first, as it would stop a node).
+--namespace NS puts every node, and so every topic and service of the stack, under /NS
+(`--ros-args -r __ns:=/NS`), and before any node starts, the launcher refuses a graph
+that another session or stack already uses there (snn_nav.ros.graph_check): two
+sessions in different namespaces, or domains, never cross.
 """
 import argparse
 import contextlib
 import ctypes
+import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -50,6 +56,8 @@ GOODBYE_SETTLE_S = 0.1      # for the nodes still up to handle a stopped node's 
 POLL_S = 0.05
 PR_SET_PDEATHSIG = 1        # linux/prctl.h
 PROG = 'launch'             # the launcher's name in its messages; run_stack sets it
+GRAPH_CHECK_TIMEOUT_S = 30.0    # the look: at most twice graph_check's 10 s of discovery
+NAMESPACE = re.compile(r'(/[A-Za-z_][A-Za-z0-9_]*)*')
 
 
 def config_dir():
@@ -78,6 +86,61 @@ def node_command(name, params, extra_args=()):
     for key, value in params.items():
         argv += ['-p', f'{key}:={ros_value(value)}']
     return argv
+
+
+def namespace_argument(text):
+    """--namespace's value as a full namespace: 'a' and '/a/' are '/a'; '' and '/' the root ('')."""
+    namespace = '/' + text.strip('/') if text.strip('/') else ''
+    if not NAMESPACE.fullmatch(namespace) or '__' in namespace:
+        raise argparse.ArgumentTypeError(
+            f'{text!r} is not a ROS namespace (names of letters, digits and single '
+            'underscores, none starting with a digit, separated by /)')
+    return namespace
+
+
+def in_namespace(argv, namespace):
+    """A node's argv with its namespace remapped to `namespace` ('' : as it is)."""
+    if not namespace:
+        return list(argv)
+    at = argv.index('--ros-args') + 1
+    return [*argv[:at], '-r', f'__ns:={namespace}', *argv[at:]]
+
+
+def refuse_shared_graph(namespace, nodes, topics, expected=()):
+    """Exit 2 with one line if the graph of this domain and `namespace` is in use: a
+    node named like one of `nodes` (another session's), or any publisher or
+    subscription of `topics` (names as the nodes use them) that `expected` does not
+    name. expected: (topic, 'publisher' | 'subscription', what it is), e.g. a robot's
+    own ('scan', 'publisher', "the robot's laser"); those found are reported. A look
+    that fails is a warning: the nodes themselves then tell what is wrong."""
+    spec = {'namespace': namespace, 'nodes': sorted(nodes), 'topics': list(topics),
+            'expected': [list(item) for item in expected]}
+    look = subprocess.Popen([sys.executable, '-m', 'snn_nav.ros.graph_check', json.dumps(spec)],
+                            stdout=subprocess.PIPE, text=True, preexec_fn=_die_with_launcher)
+    try:
+        out, _ = look.communicate(timeout=GRAPH_CHECK_TIMEOUT_S)
+    except subprocess.TimeoutExpired:      # a hang as it left the graph: keep its verdict
+        look.kill()
+        out, _ = look.communicate()
+    except KeyboardInterrupt:              # Ctrl-C: it got the SIGINT too
+        look.wait()
+        raise SystemExit(130) from None
+    try:
+        verdict = json.loads(out.splitlines()[-1])
+    except (IndexError, ValueError):
+        print(f'{PROG}: could not look at the graph before starting (exit {look.returncode})',
+              file=sys.stderr, flush=True)
+        return
+    if verdict['expected']:
+        print(f'{PROG}: on the graph, as expected: {"; ".join(verdict["expected"])}',
+              file=sys.stderr, flush=True)
+    if verdict['foreign']:
+        domain = os.environ.get('ROS_DOMAIN_ID') or '0'
+        print(f'{PROG}: ROS_DOMAIN_ID {domain}, namespace {namespace or "/"} is in use '
+              f'({"; ".join(verdict["foreign"])}): another session or stack runs there; start '
+              'this one apart from it with --namespace NS, another ROS_DOMAIN_ID or --isolated',
+              file=sys.stderr, flush=True)
+        raise SystemExit(2)
 
 
 def stop(processes, names):
@@ -268,6 +331,9 @@ def add_stack_arguments(parser):
     parser.add_argument('--record', metavar='FILE.mcap', help='record every topic to a bag')
     parser.add_argument('--isolated', action='store_true',
                         help='run the stack in a fresh loopback-only network namespace')
+    parser.add_argument('--namespace', type=namespace_argument, default='', metavar='NS',
+                        help='run every node, topic and service under /NS (default: the '
+                        'root namespace)')
     parser.add_argument('--realtime-priority', type=int, default=0, metavar='PRIO',
                         help='run every node under SCHED_FIFO at PRIO (needs root or an '
                         'rtprio limit; 0, the default: normal scheduling)')
@@ -284,19 +350,24 @@ def add_stack_arguments(parser):
                         'inherit, every thread as the launcher started it)')
 
 
-def run_stack(prog, module, argv, args, build_commands, controller, prepare=None):
+def run_stack(prog, module, argv, args, build_commands, controller, prepare=None, topics=(),
+              expected=()):
     """Launcher `prog`'s main after parsing: with --isolated, run `module` again with `argv`
     inside a fresh loopback-only namespace; else build the node commands
-    (build_commands(args): {name: argv}), pin `controller` where asked, call
-    prepare() (what the launcher does to its output before any node starts; every
-    refusal comes before it) and supervise the stack. The exit code."""
+    (build_commands(args): {name: argv}, put in --namespace), pin `controller` where
+    asked, refuse a graph in use (refuse_shared_graph: the nodes' `topics`, and the
+    `expected` endpoints of others), call prepare() (what the launcher does to its
+    output before any node starts; every refusal comes before it) and supervise the
+    stack. The exit code."""
     global PROG
     PROG = prog
     if args.isolated and os.environ.get(isolation.INSIDE_MARK) != '1':
         inner = [sys.executable, '-m', module, *[arg for arg in argv if arg != '--isolated']]
         return run_forwarding_signals(isolation.isolated_command(inner), isolation.isolated_env())
-    commands = build_commands(args)
+    commands = {name: in_namespace(command, args.namespace)
+                for name, command in build_commands(args).items()}
     cpus = cpu_sets(commands, controller, args.controller_cpu)
+    refuse_shared_graph(args.namespace, commands, topics, expected)
     if prepare is not None:
         prepare()
     with realtime_scheduling(args.realtime_priority):

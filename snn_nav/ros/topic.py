@@ -43,7 +43,7 @@ class TopicError(Exception):
 
 
 def full_topic_name(node, name):
-    """`name` expanded (a relative name is under the root namespace) and validated."""
+    """`name` expanded (a relative name is under the node's namespace) and validated."""
     try:
         expanded = expand_topic_name(name, node.get_name(), node.get_namespace())
         validate_full_topic_name(expanded)

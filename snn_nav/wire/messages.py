@@ -31,22 +31,28 @@ from snn_nav.wire.cdr import HEADER_BYTES, CdrReader, CdrWriter, leading_stamp_n
 from snn_nav.wire.lockstep import StepAssembler
 from snn_nav.wire.scan_sectors import reduce_scan
 
-ULTRASONIC = '/ultrasonic'
-TARGET_DISTANCE = '/target/distance'
-TARGET_ANGLE = '/target/angle'
-ODOM = '/odom'
-CLOCK = '/clock'
-TRIAL_OUTCOME = '/trial/outcome'
-TRIAL_STATE = '/trial/state'
-SCENARIO_MAP = '/scenario/map'
-SCENARIO_MARKERS = '/scenario/markers'
-TRIAL_PATH = '/trial/path'
-ROBOT_MARKERS = '/robot/markers'
-REWARD = '/reward'
-CMD_VEL = '/cmd_vel'
-MOTOR_RATES = '/snn/motor_rates'
-SPIKE_COUNTS = '/snn/spike_counts'
-RESET_SERVICE = '/sim/reset'
+# Relative names, as the nodes use them: a node resolves them in its namespace, so a
+# session launched with --namespace NS runs wholly under /NS (`--ros-args -r __ns:=/NS`),
+# and one in the root namespace has /ultrasonic, /cmd_vel, ...
+ULTRASONIC = 'ultrasonic'
+TARGET_DISTANCE = 'target/distance'
+TARGET_ANGLE = 'target/angle'
+ODOM = 'odom'
+CLOCK = 'clock'
+TRIAL_OUTCOME = 'trial/outcome'
+TRIAL_STATE = 'trial/state'
+SCENARIO_MAP = 'scenario/map'
+SCENARIO_MARKERS = 'scenario/markers'
+TRIAL_PATH = 'trial/path'
+ROBOT_MARKERS = 'robot/markers'
+REWARD = 'reward'
+CMD_VEL = 'cmd_vel'
+MOTOR_RATES = 'snn/motor_rates'
+SPIKE_COUNTS = 'snn/spike_counts'
+RESET_SERVICE = 'sim/reset'
+SESSION_TOPICS = (ULTRASONIC, TARGET_DISTANCE, TARGET_ANGLE, ODOM, CLOCK, TRIAL_OUTCOME,
+                  TRIAL_STATE, SCENARIO_MAP, SCENARIO_MARKERS, TRIAL_PATH, ROBOT_MARKERS,
+                  REWARD, CMD_VEL, MOTOR_RATES, SPIKE_COUNTS)
 
 SIM_NODE = 'sim'
 _CONTROLLER_NODES = {'Q': 'qlearning'}          # every SNN method: snn_controller
@@ -64,6 +70,17 @@ TARGET_RANGE_M = TARGET_RANGE_PX / PX_PER_M
 OUTCOME_LEVELS = {outcome: level[0] for outcome, level in (
     ('running', DiagnosticStatus.OK), ('arrival', DiagnosticStatus.OK),
     ('timeout', DiagnosticStatus.WARN), ('collision', DiagnosticStatus.ERROR))}
+
+
+def full_name(namespace, name):
+    """The full name of relative `name` in `namespace` ('' or '/' for the root)."""
+    return f'{namespace.rstrip("/")}/{name}'
+
+
+def topic_text(name):
+    """A topic as messages and errors name it: in the session's own namespace, from its
+    root (/odom for odom; a node's log line names its namespace)."""
+    return name if name.startswith('/') else '/' + name
 
 
 def controller_node_name(method):
@@ -115,7 +132,7 @@ def observation_cdr(obs, stamp_ns_):
 
 def scan_sectors_from_cdr(data, topic=ULTRASONIC):
     """The five sector ranges of a serialized LaserScan of any beam count (scan_sectors)."""
-    reader = CdrReader(data, f'sensor_msgs/LaserScan on {topic}')
+    reader = CdrReader(data, f'sensor_msgs/LaserScan on {topic_text(topic)}')
     reader.header()
     angle_min_rad, _, angle_increment_rad, _, _, range_min_m, range_max_m = reader.float32s(
         7, 'angle_min..range_max')
@@ -126,7 +143,7 @@ def scan_sectors_from_cdr(data, topic=ULTRASONIC):
 
 def distance_from_cdr(data, topic=TARGET_DISTANCE):
     """The float32 range of a serialized sensor_msgs/Range (finite, or a ValueError)."""
-    what = f'sensor_msgs/Range on {topic}'
+    what = f'sensor_msgs/Range on {topic_text(topic)}'
     reader = CdrReader(data, what)
     reader.header()
     reader.uint8('radiation_type')
@@ -137,7 +154,7 @@ def distance_from_cdr(data, topic=TARGET_DISTANCE):
 def bearing_from_cdr(data, topic=TARGET_ANGLE):
     """The bearing (vector.z, as float32) of a serialized geometry_msgs/Vector3Stamped
     (finite, or a ValueError)."""
-    what = f'geometry_msgs/Vector3Stamped on {topic}'
+    what = f'geometry_msgs/Vector3Stamped on {topic_text(topic)}'
     reader = CdrReader(data, what)
     reader.header()
     _, _, z = reader.float64s(3, 'vector')
@@ -175,8 +192,8 @@ def twist_cdr(theta_deg, speed_m_s, period_s):
 def angular_z_from_cdr(data, topic=CMD_VEL):
     """angular.z (rad/s) of a serialized geometry_msgs/Twist: the steering of a step
     (linear.x is the robot's constant speed, which the world fixes)."""
-    _, _, _, _, _, angular_z = CdrReader(data, f'geometry_msgs/Twist on {topic}').float64s(
-        6, 'linear, angular')
+    what = f'geometry_msgs/Twist on {topic_text(topic)}'
+    _, _, _, _, _, angular_z = CdrReader(data, what).float64s(6, 'linear, angular')
     return angular_z
 
 
@@ -229,7 +246,7 @@ class OdomReading(NamedTuple):
 
 def odometry_from_cdr(data, topic=ODOM):
     """The OdomReading of a serialized nav_msgs/Odometry."""
-    reader = CdrReader(data, f'nav_msgs/Odometry on {topic}')
+    reader = CdrReader(data, f'nav_msgs/Odometry on {topic_text(topic)}')
     reader.header()
     reader.string('child_frame_id')
     x_m, y_m, _, _, _, z, w = reader.float64s(7, 'pose.pose')
@@ -260,7 +277,7 @@ def trial_event_cdr(event, stamp_ns_):
 
 def trial_event_from_cdr(data, topic=TRIAL_OUTCOME):
     """The TrialEvent of a serialized DiagnosticArray (its first status)."""
-    what = f'diagnostic_msgs/DiagnosticArray on {topic}'
+    what = f'diagnostic_msgs/DiagnosticArray on {topic_text(topic)}'
     reader = CdrReader(data, what)
     reader.header()
     if reader.count('status') == 0:
@@ -289,7 +306,8 @@ class StepPart(NamedTuple):
     read: object                # serialized CDR -> the part's value
 
     def stamp_ns(self, data):
-        return leading_stamp_ns(data, f'{self.message_type.__name__} on {self.topic}')
+        return leading_stamp_ns(data,
+                                f'{self.message_type.__name__} on {topic_text(self.topic)}')
 
 
 class StepReader:
@@ -344,7 +362,7 @@ def text_cdr(text):
 
 def text_from_cdr(data, topic):
     """The text of a serialized std_msgs/String."""
-    return CdrReader(data, f'std_msgs/String on {topic}').string('data')
+    return CdrReader(data, f'std_msgs/String on {topic_text(topic)}').string('data')
 
 
 def trial_state_from_cdr(data, topic=TRIAL_STATE):
@@ -382,7 +400,7 @@ _ARRAY_DATA = {Float32MultiArray: CdrReader.float32_sequence,
 def labelled_array_from_cdr(data, labels, topic, message_type=Float32MultiArray):
     """The values (float64) of a serialized labelled *MultiArray, checking that its
     labels are exactly `labels`, one value each."""
-    what = f'std_msgs/{message_type.__name__} on {topic}'
+    what = f'std_msgs/{message_type.__name__} on {topic_text(topic)}'
     reader = CdrReader(data, what)
     layout = _layout_cdr(tuple(labels))
     if data[HEADER_BYTES:HEADER_BYTES + len(layout)] == layout:
@@ -412,6 +430,6 @@ def rewards_from_cdr(data):
     a NaN reward would turn every weight it reaches into NaN)."""
     values = labelled_array_from_cdr(data, GROUP_NAMES, REWARD, Float64MultiArray)
     if not all(map(math.isfinite, values.tolist())):
-        raise ValueError(f'std_msgs/Float64MultiArray on {REWARD}: rewards {values.tolist()} '
-                         'are not all finite')
+        raise ValueError(f'std_msgs/Float64MultiArray on {topic_text(REWARD)}: rewards '
+                         f'{values.tolist()} are not all finite')
     return values

@@ -87,11 +87,11 @@ class ConductorNode(BaseNode):
         self.session_wall_s = 0.0      # from resuming trial 1 to the last outcome
         self.report = ''               # the line for the log of the trial just ended
         subscribe_steps(self, m.TRIAL_RECORD_PARTS, self.on_step, lambda part: STREAM_QOS)
-        self.create_subscription(UInt32, f'/{self.controller}/trials_ended',
+        self.create_subscription(UInt32, f'{self.controller}/trials_ended',
                                  self._on_trials_ended, LATCHED_QOS)
         self.recorded_topics = set()   # what the recorder's bag holds messages of
         if p['recorder']:
-            self.create_subscription(String, f'/{p["recorder"]}/topics_with_messages',
+            self.create_subscription(String, f'{p["recorder"]}/topics_with_messages',
                                      self._on_recorded, LATCHED_QOS, raw=True)
         self.state_pub = self.create_publisher(String, m.TRIAL_STATE, LATCHED_QOS)
         self.sim_params = AsyncParameterClient(self, m.SIM_NODE)
@@ -118,7 +118,7 @@ class ConductorNode(BaseNode):
         self.sim_params.get_parameters(['start_schedule'], self._check_schedule)
 
     def _on_recorded(self, data):
-        topic = f'/{self.params["recorder"]}/topics_with_messages'
+        topic = f'{self.params["recorder"]}/topics_with_messages'
         self.recorded_topics = set(m.text_from_cdr(data, topic).split('\n'))
 
     def recorder_ready(self):
@@ -134,6 +134,7 @@ class ConductorNode(BaseNode):
         step_0 = {part.topic for part in m.STEP_PARTS + m.TRIAL_RECORD_PARTS}
         if self.method != 'Q':
             step_0.add(m.REWARD)
+        step_0 = {self.resolve_topic_name(topic) for topic in step_0}   # as the bag names them
         subscribed = all(any(info.node_name == recorder
                              for info in self.get_subscriptions_info_by_topic(topic))
                          for topic in step_0 | {m.CLOCK, m.CMD_VEL})

@@ -34,6 +34,7 @@ from snn_nav.ros.background_file import BackgroundFileWriter
 from snn_nav.ros.nodes.qos import (LATCHED_QOS, REWARD_READER_QOS, STREAM_QOS,
                                    ThrottledWarning, subscribe_steps)
 from snn_nav.ros.nodes.runtime import BaseNode, Param, main as run_node
+from snn_nav.ros.nodes.sole_publisher import SolePublisherWatch
 from snn_nav.seeds import session_streams
 from snn_nav.snn import config
 from snn_nav.snn.rewards import MOTORS
@@ -192,6 +193,7 @@ class SNNControllerNode(AgentNode):
         self.reward_warnings = ThrottledWarning(self)
         self.create_subscription(Float64MultiArray, m.REWARD, self._on_reward,
                                  REWARD_READER_QOS, raw=True)
+        SolePublisherWatch(self, [m.REWARD])
         self.rates_pub = self.create_publisher(Float32MultiArray, m.MOTOR_RATES, STREAM_QOS)
         self.spikes_pub = self.create_publisher(Float32MultiArray, m.SPIKE_COUNTS, STREAM_QOS)
 

@@ -9,6 +9,7 @@ import time
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from snn_nav.ros.nodes.sole_publisher import SolePublisherWatch
 from snn_nav.wire.messages import StepReader
 
 # Per-step streams: reliable and keep-all, so lockstep never loses a step; a
@@ -60,6 +61,7 @@ def subscribe_steps(node, step_parts, on_step, qos_of_part):
     A message that cannot be read (malformed, or a reading that is not finite) is
     skipped with a warning that names it: the node stays up, and the step completes
     with a good copy of the part (the sim republishes an awaited step) or not at all.
+    A second publisher of a part (another session's sim) is named in a warning.
     """
     reader = StepReader(step_parts)
 
@@ -79,3 +81,4 @@ def subscribe_steps(node, step_parts, on_step, qos_of_part):
     for step_part in step_parts:
         node.create_subscription(step_part.message_type, step_part.topic, receiver(step_part),
                                  qos_of_part(step_part.part), raw=True)
+    SolePublisherWatch(node, [step_part.topic for step_part in step_parts])

@@ -29,12 +29,13 @@ from snn_nav.bags.writer import BagWriteError, BagWriter, offered_qos
 from snn_nav.ros.nodes.qos import LATCHED_QOS
 from snn_nav.ros.nodes.runtime import THREAD_SCHEDULING, Param, stop_requests
 from snn_nav.ros.scheduling import Role, check_thread_scheduling, schedule_threads, thread_ids
+from snn_nav.ros.topic import TopicError, full_topic_name
 from snn_nav.wire import messages as m
 from snn_nav.bags.message_time import MessageClock
 
 PARAMETERS = (
     Param('output', 'bags/run.mcap', 'MCAP file to write (overwritten)'),
-    Param('topics', [], 'topics to record (empty: every topic in the graph)'),
+    Param('topics', [], 'topics to record (empty: every topic in the recorder\'s namespace)'),
     Param('exclude_topics', ['/rosout', '/parameter_events'], 'topics never recorded'),
     Param('compression', 'zstd', 'chunk compression: zstd, lz4 or none'),
     Param('flush_period_s', 0.5, 'seconds a message may wait before its chunk is written '
@@ -79,8 +80,9 @@ class RecorderNode(Node):
 
         self.thread_scheduling = check_thread_scheduling(     # before the bag is opened
             self.get_parameter('thread_scheduling').value)
-        self.topics = list(self.get_parameter_or('topics').value or [])   # unset: all
-        self.excluded = set(self.get_parameter('exclude_topics').value)
+        self.topics = self.full_names('topics')                            # empty: all
+        self.excluded = set(self.full_names('exclude_topics'))
+        self.under = self.get_namespace().rstrip('/') + '/'     # its session's topics
         self.queue_depth = self.get_parameter('queue_depth').value
         self.writer = BagWriter(self.get_parameter('output').value,
                                 compression=self.get_parameter('compression').value,
@@ -98,8 +100,20 @@ class RecorderNode(Node):
         self.create_timer(self.writer.flush_period_s / 2,
                           lambda: self.guarded(self.writer.flush_if_due))
 
+    def full_names(self, parameter):
+        """The topics a parameter names, relative ones in the recorder's namespace."""
+        try:
+            return [full_topic_name(self, topic)
+                    for topic in self.get_parameter_or(parameter).value or []]
+        except TopicError as error:
+            raise ValueError(f'parameter {parameter}: {error}') from None
+
     def wanted(self, topic):
-        return topic not in self.excluded and (not self.topics or topic in self.topics)
+        """Named, or (no topics named) any topic in the recorder's namespace: another
+        session on the same graph, in another namespace, is not recorded."""
+        if topic in self.excluded:
+            return False
+        return topic in self.topics if self.topics else topic.startswith(self.under)
 
     def discover_topics(self):
         """Subscribe to each wanted topic that has publishers and is not recorded yet."""
