@@ -80,6 +80,8 @@ def _add_reproduce(sub):
                      help='run an ablation instead (goal_seeking: S4, S4 with each '
                           'departure of S4x alone, S4x with each undone, S4x)')
     rep.add_argument('--scheduler', help='Dask scheduler address (default: local process pool)')
+    rep.add_argument('--fresh', action='store_true',
+                     help='run every session again, ignoring those kept in OUT/sessions')
     rep.set_defaults(handler=_handler('snn_nav.experiments.reproduce:cli_reproduce'))
 
 

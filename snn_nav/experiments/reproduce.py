@@ -5,7 +5,9 @@ summary gives, per method and scenario, the mean over seeds and its 95% t-interv
 beside the paper's single-seed number, and the spread over seeds. The paper's methods
 (faithful rows) and the extended presets (model.md section 10) are reported apart, the
 paper's ordering checked on each kind. Every trained agent is probed
-(`experiments.probe`): the table says which share of seeds learned each reflex.
+(`experiments.probe`): the table says which share of seeds learned each reflex. Each
+session is kept in OUT/sessions as it finishes (`session_store`), so a run stopped
+early resumes when the same command runs again.
 """
 import json
 import sys
@@ -17,6 +19,7 @@ import numpy as np
 from sim_node.scenario import load_scenario
 from snn_nav.experiments import stats, sweep
 from snn_nav.experiments.probe import PATTERNS, by_pattern, target_side_difference_deg
+from snn_nav.experiments.session_store import SessionStore
 from snn_nav.snn import config
 from snn_nav.snn.config import EXTENDED_METHODS
 
@@ -223,8 +226,11 @@ def _scenario_key(spec):
 
 
 def reproduce(methods, scenarios, seeds, out_dir, workers=2, scheduler=None, quick=False,
-              figures=False, ablation=None, command='snn-nav reproduce'):
-    """Run the grid, write results.json and table.md to out_dir, return the summary."""
+              figures=False, ablation=None, command='snn-nav reproduce', fresh=False):
+    """Run the grid, write results.json and table.md to out_dir, return the summary.
+
+    Sessions kept in out_dir/sessions by an earlier call are reused, unless `fresh`.
+    """
     for scenario in scenarios:          # a bad name fails here, before any run starts
         load_scenario(str(scenario))
     out_dir = Path(out_dir)
@@ -238,7 +244,8 @@ def reproduce(methods, scenarios, seeds, out_dir, workers=2, scheduler=None, qui
             spec['out_dir'] = str(out_dir / 'runs' / _run_name(spec))
             spec['figures'] = True
     start = time.perf_counter()
-    results = sweep.run_many(specs, workers=workers, scheduler=scheduler, progress=True)
+    results = sweep.run_many(specs, workers=workers, scheduler=scheduler, progress=True,
+                             store=SessionStore(out_dir / 'sessions'), fresh=fresh)
     wall_s = time.perf_counter() - start
     summary = summarise([label for label, _ in runs], results)
     per_seed = [dict({key: value for key, value in result.items() if key != 'trials'},
@@ -284,10 +291,15 @@ def cli_reproduce(args):
     try:
         reproduce(args.methods, args.scenarios, seeds, args.out, workers=args.workers,
                   scheduler=args.scheduler, quick=args.quick, figures=args.figures,
-                  ablation=args.ablation, command=command)
+                  ablation=args.ablation, command=command, fresh=args.fresh)
     except (sweep.SweepError, ValueError) as error:   # a bad scenario or worker count,
-        # an unreachable scheduler, or a run that failed
+        # an unreachable or lost scheduler, or a run that failed
         print(f'snn-nav reproduce: {error}', file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f'snn-nav reproduce: interrupted; the finished sessions are kept in '
+              f'{Path(args.out) / "sessions"}: resume with the same command'
+              + (' without --fresh' if args.fresh else ''), file=sys.stderr)
+        return 130
     print((Path(args.out) / 'table.md').read_text())
     return 0

@@ -1,0 +1,126 @@
+"""Sweeps that resume: each finished session kept under its key, a Ctrl-C that keeps
+them, and a rerun whose table is the uninterrupted run's, byte for byte."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import psutil
+import yaml
+
+from sim_node.scenario import load_scenario
+from snn_nav.cli import main
+from snn_nav.experiments import sweep
+from snn_nav.experiments.session_store import SessionStore
+from snn_nav.snn.config import snn_config
+
+QUICK_ARGS = ['reproduce', '--quick', '--methods', 'Q', 'S4', '--scenarios', '1', '2',
+              '--workers', '2']
+QUICK_SESSIONS = 2 * 2 * 2          # methods x scenarios x --quick's two seeds
+
+
+def _without_timing(table):
+    return [line for line in table.splitlines() if not line.startswith('Wall time:')]
+
+
+def _kept(folder):
+    return sorted(folder.glob('*.json'))
+
+
+def test_a_ctrl_c_keeps_finished_sessions_and_the_rerun_gives_the_same_table(tmp_path, capsys):
+    out = tmp_path / 'out'
+    argv = [sys.executable, '-m', 'snn_nav.cli'] + QUICK_ARGS + ['--out', str(out)]
+    # A terminal's Ctrl-C reaches the whole foreground group: the sweep and its workers.
+    process = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                               text=True, start_new_session=True)
+    try:
+        while len(_kept(out / 'sessions')) < 2 and process.poll() is None:
+            time.sleep(0.02)
+        workers = psutil.Process(process.pid).children(recursive=True)
+        os.killpg(process.pid, signal.SIGINT)
+        _, error = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+    assert process.returncode == 130, error
+    assert error.splitlines()[-1] == (f'snn-nav reproduce: interrupted; the finished sessions '
+                                      f'are kept in {out / "sessions"}: resume with the same '
+                                      f'command')
+    assert 'Traceback' not in error and 'leaked' not in error
+    _, alive = psutil.wait_procs(workers, timeout=10)
+    assert not alive                      # the workers stopped with the sweep
+    kept = len(_kept(out / 'sessions'))
+    assert 2 <= kept < QUICK_SESSIONS and not (out / 'table.md').exists()
+
+    assert main(QUICK_ARGS + ['--out', str(out)]) == 0
+    assert f'resumed {kept} of {QUICK_SESSIONS} sessions' in capsys.readouterr().err
+    resumed_table = (out / 'table.md').read_text()
+    resumed_runs = json.loads((out / 'results.json').read_text())['runs']
+    written_ns = [path.stat().st_mtime_ns for path in _kept(out / 'sessions')]
+
+    assert main(QUICK_ARGS + ['--out', str(out), '--fresh']) == 0   # every session again
+    assert 'resumed' not in capsys.readouterr().err
+    assert all(path.stat().st_mtime_ns > before
+               for path, before in zip(_kept(out / 'sessions'), written_ns))
+    fresh_table = (out / 'table.md').read_text()
+    assert _without_timing(resumed_table) == _without_timing(fresh_table)
+    assert len(resumed_table.splitlines()) == len(fresh_table.splitlines())
+    assert json.loads((out / 'results.json').read_text())['runs'] == resumed_runs
+
+
+def test_the_key_holds_everything_that_decides_a_session(tmp_path):
+    store = SessionStore(tmp_path / 'sessions')
+    base = {'method': 'S4', 'scenario': 1, 'seed': 3, 'n_learn': 2, 'n_test': 1}
+    paper_learn, paper_test = load_scenario('1').trial_counts('snn')
+    gamma = snn_config('S4').plasticity.gamma_multiplicative
+
+    def same(**changes):
+        return store.path({**base, **changes}) == store.path(base)
+
+    assert same(progress=False)                           # how it looks, not what it gives
+    assert same(overrides={'plasticity.gamma_multiplicative': gamma})   # the preset's value
+    assert not same(overrides={'plasticity': {'gamma_multiplicative': 2 * gamma}})
+    assert not same(n_learn=3) and not same(n_test=2) and not same(seed=4)
+    assert not same(method='S3') and not same(scenario=2) and not same(probe=True)
+    paper = {**base, 'n_learn': None, 'n_test': None}
+    assert store.path(paper) == store.path({**base, 'n_learn': paper_learn,
+                                            'n_test': paper_test})
+
+    scenario = yaml.safe_load(open(load_scenario('1').source))
+    arena = tmp_path / 'arena.yaml'
+    arena.write_text(yaml.safe_dump(scenario))
+    before = store.path({**base, 'scenario': str(arena)})
+    scenario['target']['center_px'][0] += 10           # same file name, other content
+    arena.write_text(yaml.safe_dump(scenario))
+    rerun = SessionStore(store.folder)          # a store reads each scenario once
+    assert rerun.path({**base, 'scenario': str(arena)}) != before
+
+
+def test_a_kept_session_is_reused_only_under_its_key(tmp_path, capsys):
+    store = SessionStore(tmp_path / 'sessions')
+    spec = {'method': 'Q', 'scenario': 1, 'seed': 5, 'n_learn': 1, 'n_test': 1}
+    (first,) = sweep.run_many([spec], store=store, progress=False)
+    assert json.loads(store.path(spec).read_text()) == {'key': store.key(spec),
+                                                         'result': first}
+    assert not list(store.folder.glob('.*'))              # no temporary file is left
+    assert 'resumed' not in capsys.readouterr().err
+
+    assert sweep.run_many([spec], store=store, progress=False) == [first]
+    assert 'resumed 1 of 1 sessions' in capsys.readouterr().err
+    for changed in ({'n_learn': 2}, {'overrides': {'alpha': 0.1}}):
+        sweep.run_many([{**spec, **changed}], store=store, progress=False)
+        assert 'resumed' not in capsys.readouterr().err
+    assert len(_kept(store.folder)) == 3
+
+    written_ns = store.path(spec).stat().st_mtime_ns
+    assert sweep.run_many([spec], store=store, progress=False, fresh=True) == [first]
+    assert 'resumed' not in capsys.readouterr().err
+    assert store.path(spec).stat().st_mtime_ns > written_ns
+
+    store.path(spec).write_text('{"key": ')               # a file cut short by hand
+    assert sweep.run_many([spec], store=store, progress=False) == [first]
+    assert f'{store.path(spec)}: cannot be read' in capsys.readouterr().err
+    assert store.get(spec) == first                        # and written whole again
