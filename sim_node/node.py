@@ -25,7 +25,6 @@ is applied on resume. The sim never exits on its own.
 """
 import math
 import sys
-from pathlib import Path
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist, Vector3Stamped
@@ -99,7 +98,7 @@ class SimNode(BaseNode):
             (m.TRIAL_OUTCOME, DiagnosticArray))}
         self.clock_pub = self.create_publisher(Clock, m.CLOCK, STREAM_QOS)
         map_pub = self.create_publisher(String, m.SCENARIO_MAP, LATCHED_QOS)
-        map_pub.publish(m.text_cdr(Path(self.scenario.source).read_text()))
+        map_pub.publish(m.text_cdr(self.scenario.text))
         markers_pub = self.create_publisher(MarkerArray, m.SCENARIO_MARKERS, LATCHED_QOS)
         markers_pub.publish(scenario_markers_cdr(self.scenario))
         self.path_pub = self.create_publisher(PathMessage, m.TRIAL_PATH, VIEW_QOS)

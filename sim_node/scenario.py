@@ -1,8 +1,9 @@
 """Scenarios as data files: load, validate, and prove solvable (model.md sections 1, 9).
 
 A scenario is asked for by one string everywhere (CLI, node parameter): its number
-('1'), its name ('scenario1'), both read from the package with importlib.resources, or
-a path to a user's YAML file. Loading checks every field and every geometric promise
+('1'), its name ('scenario1'), both read from the package with importlib.resources, a
+generated room ('generated7': sim_node.rooms, seed 7, default options), or a path to a
+user's YAML file. Loading checks every field and every geometric promise
 the world relies on (obstacles inside the arena, start circles and target clear of
 obstacles, a path from every start circle to the target), so a bad file fails at once
 with the file, the field and the problem rather than as a strange trial later.
@@ -12,13 +13,14 @@ import re
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import NamedTuple
 
-import numpy as np
 import pymunk
 import yaml
 
 from sim_node.arena import Arena
+from sim_node.planner import GRID_CELL_PX, unreachable_start_circles
+from sim_node.rooms import PREFIX as GENERATED_PREFIX, room_yaml
+from sim_node.shapes import Box, Circle, Polygon, StartCircle
 
 SCHEDULES = ('random', 'alternate')
 METHOD_FAMILIES = ('snn', 'qlearning')
@@ -26,8 +28,8 @@ PHASES = ('learning', 'testing')
 DEFAULT_ROBOT_RADIUS_PX = 10.0     # model.md section 1 Choice
 DEFAULT_TRIALS = {'snn': {'learning': 20, 'testing': 20},
                   'qlearning': {'learning': 2000, 'testing': 100}}
-GRID_CELL_PX = 5.0                 # solvability grid; fine enough for gaps of a few cells
 _SHIPPED = re.compile(r'(?:scenario)?(\d+)', re.IGNORECASE)
+_GENERATED = re.compile(GENERATED_PREFIX + r'(\d+)', re.IGNORECASE)
 
 
 class ScenarioError(ValueError):
@@ -47,48 +49,6 @@ class _FieldError(Exception):
 
 
 @dataclass(frozen=True)
-class Box:
-    """A rectangle of size_px = (width, height), turned angle_deg counter-clockwise."""
-    center_px: tuple
-    size_px: tuple
-    angle_deg: float = 0.0
-
-    @property
-    def vertices_px(self):
-        half_w, half_h = self.size_px[0] / 2.0, self.size_px[1] / 2.0
-        corners = ((-half_w, -half_h), (half_w, -half_h), (half_w, half_h), (-half_w, half_h))
-        return tuple(tuple(pymunk.Vec2d(*corner).rotated_degrees(self.angle_deg)
-                           + self.center_px) for corner in corners)
-
-    def make_shape(self, body):
-        return pymunk.Poly(body, self.vertices_px)
-
-
-@dataclass(frozen=True)
-class Circle:
-    center_px: tuple
-    radius_px: float
-
-    def make_shape(self, body):
-        return pymunk.Circle(body, self.radius_px, offset=self.center_px)
-
-
-@dataclass(frozen=True)
-class Polygon:
-    """A convex polygon (pymunk's Poly is convex; build other shapes from several)."""
-    vertices_px: tuple
-
-    def make_shape(self, body):
-        return pymunk.Poly(body, self.vertices_px)
-
-
-class StartCircle(NamedTuple):
-    x_px: float
-    y_px: float
-    radius_px: float
-
-
-@dataclass(frozen=True)
 class Scenario:
     """A validated scenario; `trials[family][phase]` holds the paper's trial counts."""
     name: str
@@ -101,6 +61,7 @@ class Scenario:
     start_circles: tuple
     learning_schedule: str
     trials: dict
+    text: str                      # the YAML it was read from (/scenario/map, a bag's copy)
     robot_radius_px: float = DEFAULT_ROBOT_RADIUS_PX
 
     def trial_counts(self, family):
@@ -130,13 +91,17 @@ def load_scenario(spec):
     except yaml.YAMLError as error:
         raise ScenarioError(source, '(file)', f'is not valid YAML: {error}') from None
     try:
-        return _validated(data, source, name, number)
+        return _validated(data, source, name, number, text)
     except _FieldError as error:
         raise ScenarioError(source, error.field, error.problem) from None
 
 
 def _read(spec):
-    """(source, text, default name, number) of a shipped name or a file path."""
+    """(source, text, default name, number) of a shipped name, a generated room or a file."""
+    generated = _GENERATED.fullmatch(spec)
+    if generated:
+        seed = int(generated.group(1))
+        return f'{GENERATED_PREFIX}{seed}', room_yaml(seed), f'{GENERATED_PREFIX}{seed}', None
     shipped = _SHIPPED.fullmatch(spec)
     if shipped:
         name = f'scenario{int(shipped.group(1))}'
@@ -148,7 +113,8 @@ def _read(spec):
     path = Path(spec)
     if not path.is_file():
         raise ScenarioError(spec, '(file)', 'no such file; give a scenario number (1), '
-                            'a name (scenario1) or the path of a YAML file')
+                            f'a name (scenario1), a generated room ({GENERATED_PREFIX}7) or the '
+                            'path of a YAML file')
     try:
         return str(path), path.read_text(), path.stem, None
     except (OSError, UnicodeDecodeError) as error:
@@ -254,7 +220,7 @@ def _trials(value, field):
     return trials
 
 
-def _validated(data, source, default_name, number):
+def _validated(data, source, default_name, number, text):
     if data is None:
         raise _FieldError('(file)', 'is empty')
     _fields(data, '', ('arena', 'obstacles', 'target', 'start_circles'),
@@ -274,7 +240,7 @@ def _validated(data, source, default_name, number):
                             enumerate(_list(data['start_circles'], 'start_circles', 1))),
         learning_schedule=_choice(data.get('learning_schedule', 'random'),
                                   'learning_schedule', SCHEDULES),
-        trials=_trials(data.get('trials', DEFAULT_TRIALS), 'trials'),
+        trials=_trials(data.get('trials', DEFAULT_TRIALS), 'trials'), text=text,
         robot_radius_px=_number(data.get('robot_radius_px', DEFAULT_ROBOT_RADIUS_PX),
                                 'robot_radius_px', positive=True))
     _check_geometry(scenario)
@@ -311,60 +277,3 @@ def _check_geometry(scenario):
         raise _FieldError(f'start_circles[{unreachable[0]}]', 'no collision-free path to the '
                           f'target for a robot of radius {robot_px:g} px (grid search, '
                           f'{GRID_CELL_PX:g} px cells); widen the gaps')
-
-
-def _cell_range(low_px, high_px, cell_px, n_cells):
-    """Indices of the cells whose centres may lie in [low_px, high_px]."""
-    return range(max(0, math.floor(low_px / cell_px - 0.5)),
-                 min(n_cells, math.ceil(high_px / cell_px - 0.5) + 1))
-
-
-def _mark_cells(grid, shape, within_px, cell_px, value):
-    """grid[j, i] = value where the cell centre is closer than within_px to shape."""
-    bb = shape.bb
-    n_y, n_x = grid.shape
-    for j in _cell_range(bb.bottom - within_px, bb.top + within_px, cell_px, n_y):
-        y_px = (j + 0.5) * cell_px
-        for i in _cell_range(bb.left - within_px, bb.right + within_px, cell_px, n_x):
-            if shape.point_query(((i + 0.5) * cell_px, y_px)).distance < within_px:
-                grid[j, i] = value
-
-
-def _grow(reached):
-    """reached plus its 8-connected neighbours."""
-    rows = reached.copy()
-    rows[1:, :] |= reached[:-1, :]
-    rows[:-1, :] |= reached[1:, :]
-    grown = rows.copy()
-    grown[:, 1:] |= rows[:, :-1]
-    grown[:, :-1] |= rows[:, 1:]
-    return grown
-
-
-def unreachable_start_circles(arena, start_circles, robot_radius_px, cell_px=GRID_CELL_PX):
-    """Indices of the start circles with no collision-free path to the target.
-
-    A grid search: cells are free when their centre keeps robot_radius_px plus half a
-    cell diagonal from every wall and obstacle, so the straight move between two
-    8-connected free cells is collision-free for the disc (distance is 1-Lipschitz).
-    Cells whose centre is within robot_radius_px of the target are goals. Assumes each
-    start circle is already known to be clear (any start point then reaches a free
-    cell inside its circle in a straight line).
-    """
-    n_x, n_y = int(arena.width_px // cell_px), int(arena.height_px // cell_px)
-    clearance_px = robot_radius_px + cell_px * math.sqrt(0.5)
-    free = np.ones((n_y, n_x), dtype=bool)
-    for _, shape in arena.blocking:
-        _mark_cells(free, shape, clearance_px, cell_px, False)
-    reached = np.zeros_like(free)
-    _mark_cells(reached, arena.target_shape, robot_radius_px, cell_px, True)
-    reached &= free
-    x_px, y_px = np.meshgrid((np.arange(n_x) + 0.5) * cell_px, (np.arange(n_y) + 0.5) * cell_px)
-    starts = [free & (np.hypot(x_px - c.x_px, y_px - c.y_px) <= c.radius_px)
-              for c in start_circles]
-    while True:
-        pending = [i for i, cells in enumerate(starts) if not (cells & reached).any()]
-        grown = _grow(reached) & free
-        if not pending or np.array_equal(grown, reached):
-            return pending
-        reached = grown

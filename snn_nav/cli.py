@@ -30,16 +30,28 @@ def _add_scenario(sub):
     scenario = sub.add_parser('scenario', help='inspect scenarios')
     scenario_sub = scenario.add_subparsers(dest='scenario_command', metavar='ACTION', required=True)
     show = scenario_sub.add_parser('show', help='draw a scenario (and optionally a run) to PNG')
-    show.add_argument('scenario', help='scenario number (1), name (scenario1) or YAML path')
+    show.add_argument('scenario', help='scenario number (1), name (scenario1), generated room '
+                      '(generated7) or YAML path')
     show.add_argument('--out', required=True, help='PNG file to write')
     show.add_argument('--run', help='a result.json whose trajectories to draw over the map')
     show.set_defaults(handler=_handler('snn_nav.experiments.plots:cli_scenario_show'))
+    generate = scenario_sub.add_parser(
+        'generate', help='write a random room with a path to the target (scenario generatedK)')
+    generate.add_argument('--seed', type=int, required=True,
+                          help='room seed (>= 0); with the defaults, the room generatedSEED')
+    generate.add_argument('--out', required=True, help='scenario YAML file to write')
+    generate.add_argument('--width-px', type=int, default=800)
+    generate.add_argument('--height-px', type=int, default=600)
+    generate.add_argument('--obstacles', type=int, default=5, help='obstacle count')
+    generate.add_argument('--start-circles', type=int, default=2, help='start circle count')
+    generate.set_defaults(handler=_handler('sim_node.rooms:cli_generate'))
 
 
 def add_session_arguments(parser, out_default):
     """The arguments of one session, the same in `snn-nav run` and the ROS launcher."""
     parser.add_argument('--method', choices=METHODS, required=True)
-    parser.add_argument('--scenario', required=True, help='1, 2, 3, a name or a YAML path')
+    parser.add_argument('--scenario', required=True,
+                        help='1, 2, 3, a name, a generated room (generated7) or a YAML path')
     parser.add_argument('--seed', type=int, default=0)
     parser.add_argument('--learn', type=int, help='learning trials (default: the paper\'s count)')
     parser.add_argument('--test', type=int, help='testing trials (default: the paper\'s count)')
