@@ -2,7 +2,7 @@
 # Load with: sim_node --ros-args --params-file config/sim_node.yaml
 sim:
   ros__parameters:
-    # scenario number (1), name (scenario1) or YAML path
+    # scenario number (1), name (scenario1), generated room (generated7) or YAML path
     scenario: '1'
     # session seed; the world draws start poses from its world stream
     seed: 0
@@ -22,5 +22,9 @@ sim:
     republish_period_s: 0.5
     # realtime: hold still after this long without a command (s)
     watchdog_timeout_s: 2.0
+    # rays: the paper's five rays; scan: a full-turn scan of `beams` beams reduced to the five sectors
+    sensor: rays
+    # scan: beams over the full turn
+    beams: 360
     # inherit (threads as started) | loop_roles (SCHED_BATCH where the node's role in the loop says)
     thread_scheduling: inherit

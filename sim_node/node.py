@@ -38,6 +38,7 @@ from visualization_msgs.msg import MarkerArray
 
 from sim_node.observation import PX_PER_M
 from sim_node.scenario import SCHEDULES, load_scenario
+from sim_node.sensors import DEFAULT_SCAN_BEAMS, DEFAULT_SENSOR
 from sim_node.world import STEP_LIMIT, Outcome, World
 from snn_nav.ros.nodes.qos import LATCHED_QOS, STREAM_QOS, VIEW_QOS
 from snn_nav.ros.nodes.runtime import BaseNode, Param, main as run_node
@@ -54,7 +55,8 @@ class SimNode(BaseNode):
     EXECUTABLE = 'sim_node'
     ROLE = Role.STEPPER
     PARAMETERS = (
-        Param('scenario', '1', 'scenario number (1), name (scenario1) or YAML path'),
+        Param('scenario', '1', 'scenario number (1), name (scenario1), generated room '
+              '(generated7) or YAML path'),
         Param('seed', 0, 'session seed; the world draws start poses from its world stream'),
         Param('mode', 'lockstep', 'lockstep: one step per /cmd_vel; realtime: wall clock'),
         Param('control_period_s', 1.0, 'sim time of one control step (s)'),
@@ -68,6 +70,9 @@ class SimNode(BaseNode):
         Param('republish_period_s', 0.5, 'republish the awaited step this often (s)'),
         Param('watchdog_timeout_s', 2.0, 'realtime: hold still after this long without '
               'a command (s)'),
+        Param('sensor', DEFAULT_SENSOR, 'rays: the paper\'s five rays; scan: a full-turn '
+              'scan of `beams` beams reduced to the five sectors'),
+        Param('beams', DEFAULT_SCAN_BEAMS, 'scan: beams over the full turn'),
     )
 
     def __init__(self):
@@ -80,7 +85,8 @@ class SimNode(BaseNode):
         self.period_ns = m.period_ns(self.period_s)
         self.scenario = load_scenario(p['scenario'])
         self.world = World(self.scenario, stream(p['seed'], 'world'),
-                           step_limit=int(p['step_limit']))
+                           step_limit=int(p['step_limit']), sensor=p['sensor'],
+                           n_beams=int(p['beams']))
         self.speed_m_s = self.world.step_px / PX_PER_M / self.period_s
         self.step_index = -1          # global step counter: stamps are step_index * period
         self.trial = 0

@@ -4,6 +4,12 @@ and bearing, packed as the float32 SI Observation every controller reads.
 Choices: the ultrasonic sensors sit on the robot's rim, so a range is the free
 distance from the body's edge (0 when touching); the target distance runs from the
 robot's centre to the target's centre. Rays ignore the target (arena.RAY_FILTER).
+
+sensor 'scan' (model.md section 10.5) senses as a robot with a lidar does: n_beams rays
+over the full turn, from behind counter-clockwise, each cast from the rim like the five,
+reduced to the five sectors by the robot bridge's own adapter (sim_node.scan_sectors),
+so each sector reads its nearest return over 45 degrees. A scan with no beam in the
+sectors (n_beams < 2) sees nothing.
 """
 import math
 
@@ -12,17 +18,28 @@ import numpy as np
 from sim_node.arena import RAY_FILTER
 from sim_node.observation import (PX_PER_M, TARGET_RANGE_PX, ULTRASONIC_BEARINGS_DEG,
                                   ULTRASONIC_RANGE_PX, Observation)
+from sim_node.scan_sectors import reduce_scan, sector_of_beams
+
+SENSORS = ('rays', 'scan')
+DEFAULT_SENSOR = 'rays'      # the paper's five ultrasonic rays
+DEFAULT_SCAN_BEAMS = 360     # a common 2D lidar: one beam a degree
+
+
+def _directions(bearings_rad):
+    """Unit vectors (x ahead, y left) of beams at these bearings in the robot's frame."""
+    return tuple((math.cos(b), math.sin(b)) for b in bearings_rad)
+
 
 # Unit vectors of the beams in the robot's frame (x ahead, y left), right to left.
-BEAM_DIRECTIONS = tuple((math.cos(math.radians(b)), math.sin(math.radians(b)))
-                        for b in ULTRASONIC_BEARINGS_DEG)
+BEAM_DIRECTIONS = _directions(math.radians(b) for b in ULTRASONIC_BEARINGS_DEG)
 
 
-def beam_directions(heading_rad):
-    """Unit vectors of the beams in the arena's frame, right to left, for this heading."""
+def beam_directions(heading_rad, directions=BEAM_DIRECTIONS):
+    """Unit vectors of the beams in the arena's frame (the five, right to left, unless
+    other robot-frame directions are given), for this heading."""
     cos_h, sin_h = math.cos(heading_rad), math.sin(heading_rad)
     return [(cos_h * ahead - sin_h * left, sin_h * ahead + cos_h * left)
-            for ahead, left in BEAM_DIRECTIONS]
+            for ahead, left in directions]
 
 
 def beam_segments_px(x_px, y_px, heading_rad, ranges_px, robot_radius_px):
@@ -45,18 +62,34 @@ class Sensors:
     """The sensor suite of a robot of radius robot_radius_px in one Arena."""
 
     def __init__(self, arena, robot_radius_px, range_px=ULTRASONIC_RANGE_PX,
-                 target_range_px=TARGET_RANGE_PX):
+                 target_range_px=TARGET_RANGE_PX, sensor=DEFAULT_SENSOR,
+                 n_beams=DEFAULT_SCAN_BEAMS):
+        if sensor not in SENSORS:
+            raise ValueError(f'sensor must be one of {", ".join(SENSORS)}, got {sensor!r}')
+        if isinstance(n_beams, bool) or not isinstance(n_beams, int) or n_beams < 1:
+            raise ValueError(f'n_beams must be a whole number >= 1, got {n_beams!r}')
         self.robot_radius_px = float(robot_radius_px)
         self.range_px = float(range_px)
         self.target_range_px = float(target_range_px)
         self.target_center_px = tuple(arena.target_shape.center_of_gravity)
         self._segment_query_first = arena.space.segment_query_first
+        self.sensor = sensor
+        # The scan as a LaserScan would give it: angle_min = -pi, counter-clockwise. Only
+        # the beams within the five sectors (one run, -112.5..+112.5 degrees) are cast:
+        # the adapter ignores the others, and each beam is a pymunk query.
+        self.n_beams = n_beams
+        self.scan_increment_rad = 2.0 * math.pi / n_beams
+        angles_rad = -math.pi + self.scan_increment_rad * np.arange(n_beams)
+        seen = np.flatnonzero(sector_of_beams(angles_rad) >= 0)
+        self.scan_angle_min_rad = float(angles_rad[seen[0]]) if seen.size else 0.0
+        self.scan_directions = _directions(angles_rad[seen].tolist())
 
-    def ranges_px(self, x_px, y_px, heading_rad):
-        """Free distance along each beam from the rim, right to left; range_px if no echo."""
+    def ranges_px(self, x_px, y_px, heading_rad, directions=BEAM_DIRECTIONS):
+        """Free distance along each beam from the rim (the five, right to left, unless
+        other robot-frame directions are given); range_px if no echo."""
         rim_px, reach_px = self.robot_radius_px, self.robot_radius_px + self.range_px
         ranges = []
-        for dx, dy in beam_directions(heading_rad):
+        for dx, dy in beam_directions(heading_rad, directions):
             hit = self._segment_query_first((x_px + rim_px * dx, y_px + rim_px * dy),
                                             (x_px + reach_px * dx, y_px + reach_px * dy),
                                             0.0, RAY_FILTER)
@@ -69,8 +102,19 @@ class Sensors:
         return (min(math.hypot(dx, dy), self.target_range_px),
                 wrap_angle_rad(math.atan2(dy, dx) - heading_rad))
 
+    def sector_ranges_m(self, x_px, y_px, heading_rad):
+        """The five ranges the network reads (float32 m, right to left): the rays
+        themselves, or the scan reduced to its sectors. px -> m in float64 either way."""
+        if self.sensor == 'rays':
+            return np.array(self.ranges_px(x_px, y_px, heading_rad)) / PX_PER_M
+        if not self.scan_directions:          # too few beams for any to fall in a sector
+            return np.full(len(ULTRASONIC_BEARINGS_DEG), self.range_px / PX_PER_M)
+        scan_px = self.ranges_px(x_px, y_px, heading_rad, self.scan_directions)
+        return reduce_scan(np.array(scan_px) / PX_PER_M, self.scan_angle_min_rad,
+                           self.scan_increment_rad, 0.0, self.range_px / PX_PER_M)
+
     def read(self, x_px, y_px, heading_rad):
         """The Observation at this pose: px -> m in float64, then float32."""
         distance_px, bearing_rad = self.target_px_rad(x_px, y_px, heading_rad)
-        return Observation(np.array(self.ranges_px(x_px, y_px, heading_rad)) / PX_PER_M,
+        return Observation(self.sector_ranges_m(x_px, y_px, heading_rad),
                            distance_px / PX_PER_M, bearing_rad)

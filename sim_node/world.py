@@ -11,7 +11,7 @@ import math
 
 from sim_node.arena import MOTION_FILTER
 from sim_node.scenario import SCHEDULES
-from sim_node.sensors import Sensors, wrap_angle_rad
+from sim_node.sensors import DEFAULT_SCAN_BEAMS, DEFAULT_SENSOR, Sensors, wrap_angle_rad
 
 STEP_LIMIT = 400          # model.md section 1 Choice: control steps before a timeout
 STEP_PX = 15.0            # model.md section 7: 15 px/s for one 1 s control step
@@ -27,10 +27,14 @@ class Outcome(enum.StrEnum):
 
 
 class World:
-    """Trials of one scenario; start poses come from rng (a numpy Generator) only."""
+    """Trials of one scenario; start poses come from rng (a numpy Generator) only.
+
+    sensor: 'rays' (the paper's five) or 'scan' (n_beams over the full turn, reduced to
+    the five sectors; sensors.py).
+    """
 
     def __init__(self, scenario, rng, step_limit=STEP_LIMIT, step_px=STEP_PX,
-                 max_steer_deg=MAX_STEER_DEG):
+                 max_steer_deg=MAX_STEER_DEG, sensor=DEFAULT_SENSOR, n_beams=DEFAULT_SCAN_BEAMS):
         if isinstance(step_limit, bool) or not isinstance(step_limit, int) or step_limit < 1:
             raise ValueError(f'step_limit must be a whole number >= 1, got {step_limit!r}')
         for name, value in (('step_px', step_px), ('max_steer_deg', max_steer_deg)):
@@ -42,7 +46,8 @@ class World:
         self.step_px = float(step_px)
         self.max_steer_deg = float(max_steer_deg)
         self.arena = scenario.arena()
-        self.sensors = Sensors(self.arena, scenario.robot_radius_px)
+        self.sensors = Sensors(self.arena, scenario.robot_radius_px, sensor=sensor,
+                               n_beams=n_beams)
         self.trials_started = 0
         self.start_circle_index = None
         self.steps = 0

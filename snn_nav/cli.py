@@ -64,6 +64,10 @@ def _add_run(sub):
     add_session_arguments(run, 'runs/latest')
     run.add_argument('--no-figures', action='store_true',
                      help='write result.json, agent.npz and probe.json only')
+    run.add_argument('--sensor', choices=('rays', 'scan'), default='rays',
+                     help='rays: the paper\'s five ultrasonic rays; scan: a full-turn scan of '
+                     '--beams beams reduced to the five sectors, as the robot bridge does')
+    run.add_argument('--beams', type=_positive_int, default=360, help='beams of the scan')
     run.set_defaults(handler=_handler('snn_nav.experiments.session:cli_run'))
 
 

@@ -76,3 +76,17 @@ def test_bad_trial_count_is_named():
 def test_cli_run_names_a_bad_scenario(tmp_path, capsys):
     assert main(['run', '--method', 'Q', '--scenario', '9', '--out', str(tmp_path)]) == 2
     assert "no shipped scenario 'scenario9'" in capsys.readouterr().err
+
+
+def test_cli_run_senses_through_a_scan_when_asked(tmp_path):
+    out = tmp_path / 'run'
+    assert main(['run', '--method', 'S4', '--scenario', '1', '--seed', '1003', '--learn', '2',
+                 '--test', '1', '--sensor', 'scan', '--beams', '90', '--no-figures',
+                 '--out', str(out)]) == 0
+    result = json.loads((out / 'result.json').read_text())
+    assert result['sensor'] == {'kind': 'scan', 'beams': 90}
+    rays = run_session('S4', '1', seed=1003, n_learn=2, n_test=1, progress=False)
+    assert 'sensor' not in rays
+    # The same start poses (the world's stream), sensed otherwise: other paths.
+    assert [t['path'][0] for t in result['trials']] == [t['path'][0] for t in rays['trials']]
+    assert [t['path'] for t in result['trials']] != [t['path'] for t in rays['trials']]

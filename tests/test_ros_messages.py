@@ -24,7 +24,7 @@ from snn_nav.snn.rewards import GROUP_NAMES
 from snn_nav.wire import messages as m
 from snn_nav.wire.cdr import CdrReader
 from snn_nav.wire.lockstep import RewardPipeline, StepAssembler
-from snn_nav.wire.scan_sectors import reduce_scan
+from sim_node.scan_sectors import reduce_scan
 
 ranges_m = st.lists(st.floats(0.0, 3.0, width=32), min_size=5, max_size=5)
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
-from snn_nav.wire.scan_sectors import NO_ECHO_M, reduce_scan, sector_of_beams
+from sim_node.scan_sectors import NO_ECHO_M, reduce_scan, sector_of_beams
 
 INF, NAN = math.inf, math.nan
 

@@ -19,6 +19,11 @@ def empty(tmp_path_factory):
     return Sensors(scenario.arena(), scenario.robot_radius_px)
 
 
+@pytest.fixture(scope='module')
+def bare_arena(tmp_path_factory):
+    return make_scenario(tmp_path_factory.mktemp('bare')).arena()
+
+
 def _exit_distance_px(x, y, angle, width=800.0, height=600.0):
     """Distance from (x, y) inside the rectangle to its boundary along angle (closed form)."""
     dx, dy = math.cos(angle), math.sin(angle)
@@ -110,3 +115,41 @@ def test_wrap_angle_lands_in_the_half_open_circle(angle):
     assert -math.pi < wrapped <= math.pi
     assert math.cos(wrapped) == pytest.approx(math.cos(angle), abs=1e-9)
     assert math.sin(wrapped) == pytest.approx(math.sin(angle), abs=1e-9)
+
+
+def test_a_scan_reads_a_wall_beside_the_robot_nearer_than_the_rays(tmp_path):
+    """70 px above the bottom wall, facing +x: each sector reads its nearest beam."""
+    scenario = make_scenario(tmp_path)
+    rays = Sensors(scenario.arena(), RADIUS_PX)
+    scan = Sensors(scenario.arena(), RADIUS_PX, sensor='scan', n_beams=360)
+    pose = (400.0, 70.0, 0.0)
+    wall_px = 70.0
+    # The rays: straight down, and 45 degrees down; ahead and to the left nothing in range.
+    assert rays.sector_ranges_m(*pose).tolist() == pytest.approx(
+        [(wall_px - RADIUS_PX) / 100, (wall_px * math.sqrt(2) - RADIUS_PX) / 100, 3, 3, 3])
+    # The scan, one beam a degree from -180: the right sector's nearest is straight down;
+    # the right diagonal's (-67..-23 degrees) is at -67 degrees, the front's (-22..22) at
+    # -22 degrees, where the rays see no wall at all. From the rim: wall / sin - radius.
+    assert scan.sector_ranges_m(*pose).tolist() == pytest.approx(
+        [(wall_px - RADIUS_PX) / 100,
+         (wall_px / math.sin(math.radians(67)) - RADIUS_PX) / 100,
+         (wall_px / math.sin(math.radians(22)) - RADIUS_PX) / 100, 3, 3], abs=1e-5)
+    # The same numbers reach the Observation, as float32 metres.
+    assert np.array_equal(scan.read(*pose).ranges_m, scan.sector_ranges_m(*pose))
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.floats(20.0, 780.0), st.floats(20.0, 580.0), st.floats(-math.pi, math.pi))
+def test_a_scan_sector_never_reads_farther_than_its_ray(bare_arena, x, y, heading):
+    """The centre beam of each sector is one of the scan's beams (360 beams: every degree
+    the five bearings fall on), so the scan's nearest return is at most the ray's."""
+    rays = Sensors(bare_arena, RADIUS_PX).sector_ranges_m(x, y, heading)
+    scan = Sensors(bare_arena, RADIUS_PX, sensor='scan').sector_ranges_m(x, y, heading)
+    assert (scan <= rays + 1e-6).all()     # the same bearings, up to float rounding
+
+
+@pytest.mark.parametrize('kwargs,message', [({'sensor': 'lidar'}, 'sensor must be one of'),
+                                            ({'sensor': 'scan', 'n_beams': 0}, 'n_beams')])
+def test_a_bad_sensor_is_named(bare_arena, kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        Sensors(bare_arena, RADIUS_PX, **kwargs)

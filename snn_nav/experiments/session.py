@@ -15,6 +15,7 @@ import numpy as np
 from tqdm import tqdm
 
 from sim_node.scenario import load_scenario
+from sim_node.sensors import DEFAULT_SCAN_BEAMS, DEFAULT_SENSOR
 from sim_node.world import Outcome, World
 from snn_nav.experiments import qlearning
 from snn_nav.experiments import probe as policy_probe
@@ -118,14 +119,18 @@ def phase_metrics(trials, phase):
 
 
 class Session:
-    """A world and an agent for one (method, scenario, seed); run() plays the protocol."""
+    """A world and an agent for one (method, scenario, seed); run() plays the protocol.
 
-    def __init__(self, method, scenario, seed, overrides=None):
+    sensor, n_beams: the world's sensor (sim_node.sensors; 'rays' is the paper's).
+    """
+
+    def __init__(self, method, scenario, seed, overrides=None, sensor=DEFAULT_SENSOR,
+                 n_beams=DEFAULT_SCAN_BEAMS):
         self.method = method
         self.scenario = load_scenario(str(scenario))
         self.seed = int(seed)
         streams = session_streams(self.seed)
-        self.world = World(self.scenario, streams.world)
+        self.world = World(self.scenario, streams.world, sensor=sensor, n_beams=n_beams)
         self.learner = build_learner(method, overrides, streams)
 
     def run(self, n_learn=None, n_test=None, progress=True):
@@ -140,20 +145,25 @@ class Session:
                 trials.append({'phase': phase, **record})
                 bar.update()
         bar.close()
-        return session_result(self.method, self.scenario, self.seed, trials)
+        result = session_result(self.method, self.scenario, self.seed, trials)
+        if self.world.sensors.sensor != DEFAULT_SENSOR:      # rays: result.json as before
+            result['sensor'] = {'kind': self.world.sensors.sensor,
+                                'beams': self.world.sensors.n_beams}
+        return result
 
 
 def run_session(method, scenario, seed, n_learn=None, n_test=None, overrides=None,
-                progress=True, out_dir=None, figures=False, probe=False):
+                progress=True, out_dir=None, figures=False, probe=False,
+                sensor=DEFAULT_SENSOR, n_beams=DEFAULT_SCAN_BEAMS):
     """The result.json of `snn-nav run`; with out_dir, also written there (with figures).
 
     out_dir also gets the trained agent (agent.npz) and its policy probe (probe.json);
     figures: the trajectories of the last learning and the first testing trial, the
     learning curve, the probe's reflex map and, for an SNN, its weights before and after
     learning. probe: the returned dict also holds the probe (key 'probe'; result.json
-    does not).
+    does not). sensor, n_beams: as in Session.
     """
-    session = Session(method, scenario, seed, overrides)
+    session = Session(method, scenario, seed, overrides, sensor, n_beams)
     agent = session.learner.agent
     weights_before = weight_groups(agent)
     result = session.run(n_learn, n_test, progress)
@@ -200,7 +210,8 @@ def cli_run(args):
         overrides = config.load_overrides(args.config) if args.config else None
         result = run_session(args.method, args.scenario, args.seed, args.learn, args.test,
                              overrides, progress=True, out_dir=args.out,
-                             figures=not args.no_figures)
+                             figures=not args.no_figures, sensor=args.sensor,
+                             n_beams=args.beams)
     except ValueError as error:          # ScenarioError, ConfigError, bad counts
         print(f'snn-nav run: {error}', file=sys.stderr)
         return 2

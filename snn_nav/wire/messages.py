@@ -29,7 +29,7 @@ from sim_node.observation import (PX_PER_M, TARGET_RANGE_PX, ULTRASONIC_BEARINGS
 from snn_nav.snn.rewards import GROUP_NAMES, OUTCOMES
 from snn_nav.wire.cdr import HEADER_BYTES, CdrReader, CdrWriter, leading_stamp_ns
 from snn_nav.wire.lockstep import StepAssembler
-from snn_nav.wire.scan_sectors import reduce_scan
+from sim_node.scan_sectors import reduce_scan
 
 ULTRASONIC = '/ultrasonic'
 TARGET_DISTANCE = '/target/distance'
