@@ -4,11 +4,11 @@
 seeds are not session seeds), so a seed always gives the same room. Like scenarios 1-4
 (docs/world.md): an 800 x 600 px arena, one target box, two start circles of radius
 40 px far from the target, and five obstacles (circles, boxes, rotated boxes, convex
-polygons), one on the way from each start circle to the target, the rest anywhere. Every gap, between
-obstacles and between an obstacle and a wall, the target or a start circle, is at least
-GAP_PX wide, so there are no dead ends and no narrow slots; and the planner must find a
-path from every start circle to the target for a disc of PATH_RADIUS_PX (the robot
-inflated), or the room is drawn again from the same stream.
+polygons), one on the way from each start circle to the target, the rest anywhere.
+Every gap, between obstacles and between an obstacle and a wall, the target or a start
+circle, is at least GAP_PX wide, so there are no dead ends and no narrow slots; and the
+planner must find a path from every start circle to the target for a disc of
+PATH_RADIUS_PX (the robot inflated), or the room is drawn again from the same stream.
 """
 import math
 import sys
@@ -34,6 +34,7 @@ START_TARGET_FRACTION = 0.4    # start circles at least this share of the diagon
 START_SPACING_PX = 200         # between two start circles' centres
 ON_THE_WAY_PX = 60             # an obstacle on the way lies this near the start-target line
 TRIES_PER_OBSTACLE = 100
+MAX_DRAWS = 1000               # the defaults take about 4; options that cannot fit stop here
 KINDS = ('circle', 'box', 'rotated box', 'polygon')
 
 
@@ -55,10 +56,14 @@ def room_data(seed, width_px=WIDTH_PX, height_px=HEIGHT_PX, n_obstacles=N_OBSTAC
         if isinstance(value, bool) or not isinstance(value, int) or value < low:
             raise ValueError(f'{name} must be a whole number >= {low}, got {value!r}')
     rng = np.random.default_rng(np.random.SeedSequence(seed))
-    while True:
+    for _ in range(MAX_DRAWS):
         room = _draw(rng, width_px, height_px, n_obstacles, n_start_circles)
         if room is not None:
             break
+    else:
+        raise ValueError(f'no room of {n_obstacles} obstacles and {n_start_circles} start '
+                         f'circle(s) fits a {width_px} x {height_px} px arena in {MAX_DRAWS} '
+                         'draws; ask for fewer, or a larger arena')
     obstacles, target, circles = room
     return {
         'name': room_name(seed, width_px, height_px, n_obstacles, n_start_circles),
@@ -105,7 +110,8 @@ def _draw(rng, width_px, height_px, n_obstacles, n_start_circles):
             if index < len(circles):          # one on the way from each start circle
                 start = circles[index]
                 share = rng.uniform(0.3, 0.7)
-                centre = tuple(int(round(share * t + (1.0 - share) * s + rng.uniform(-ON_THE_WAY_PX, ON_THE_WAY_PX)))
+                centre = tuple(int(round(share * t + (1.0 - share) * s
+                                         + rng.uniform(-ON_THE_WAY_PX, ON_THE_WAY_PX)))
                                for t, s in zip(target.center_px, start[:2]))
             else:
                 centre = (_whole(rng, 0, width_px), _whole(rng, 0, height_px))

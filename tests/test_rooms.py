@@ -83,6 +83,10 @@ def test_options_change_the_room_and_bad_ones_are_named(tmp_path, capsys):
                     '--out', str(out)]) == 2
     assert 'n_obstacles must be a whole number >= 0, got -1' in capsys.readouterr().err
     assert not out.exists()
+    assert snn_nav(['scenario', 'generate', '--seed', '3', '--width-px', '320',
+                    '--height-px', '320', '--out', str(out)]) == 2
+    assert 'no room of 5 obstacles and 2 start circle(s) fits a 320 x 320 px arena' in \
+        capsys.readouterr().err
 
 
 def test_a_generated_room_is_drawn_and_runs(tmp_path):

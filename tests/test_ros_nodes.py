@@ -141,12 +141,35 @@ def test_a_malformed_command_is_ignored_naming_it_and_the_next_one_steps(ros_dom
 @pytest.mark.parametrize('param,problem', [
     ('mode:=sideways', 'parameter mode must be one of'),
     ('thread_scheduling:=batch', "parameter thread_scheduling must be one of ('inherit', "
-                                 "'loop_roles'), got 'batch'")])
+                                 "'loop_roles'), got 'batch'"),
+    ('sensor:=lidar', "sensor must be one of rays, scan, got 'lidar'")])
 def test_bad_parameter_is_named_and_exits_non_zero(python, param, problem):
     result = subprocess.run(node(python, 'sim_node.node', param),
                             capture_output=True, text=True, timeout=60)
     assert result.returncode == 2
     assert problem in result.stderr
+
+
+def test_the_sim_serves_a_generated_room_sensed_through_a_scan(ros_domain, spawn, python):
+    """/scenario/map holds the room's YAML; /ultrasonic the scan reduced to five sectors,
+    as the World of the same room, seed and sensor gives them."""
+    from sim_node.rooms import room_yaml
+    from sim_node.scenario import load_scenario
+    from sim_node.world import World
+    from snn_nav.seeds import stream
+    with Probe(ros_domain) as probe:
+        probe.collect(String, m.SCENARIO_MAP, LATCHED_QOS)
+        probe.collect(LaserScan, m.ULTRASONIC, STREAM_QOS)
+        sim = spawn(node(python, 'sim_node.node', 'scenario:=generated3', 'sensor:=scan',
+                         'beams:=180', 'seed:=4'), stdout=subprocess.DEVNULL,
+                    stderr=subprocess.PIPE, text=True)
+        probe.spin_until(lambda: probe.received[m.SCENARIO_MAP]
+                         and probe.received[m.ULTRASONIC], 60, 'the map and the first step')
+        stop_cleanly([sim])
+    assert probe.received[m.SCENARIO_MAP][0].data == room_yaml(3)
+    world = World(load_scenario('generated3'), stream(4, 'world'), sensor='scan', n_beams=180)
+    sent = m.scan_sectors_from_cdr(serialize_message(probe.received[m.ULTRASONIC][0]))
+    assert sent.tobytes() == world.reset().ranges_m.tobytes()
 
 
 LIDAR_STAMP_NS = 1_000_000_000
