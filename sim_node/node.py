@@ -25,7 +25,6 @@ is applied on resume. The sim never exits on its own.
 """
 import math
 import sys
-from pathlib import Path
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist, Vector3Stamped
@@ -39,6 +38,7 @@ from visualization_msgs.msg import MarkerArray
 
 from sim_node.observation import PX_PER_M
 from sim_node.scenario import SCHEDULES, load_scenario
+from sim_node.sensors import DEFAULT_SCAN_BEAMS, DEFAULT_SENSOR
 from sim_node.world import STEP_LIMIT, Outcome, World
 from snn_nav.ros.nodes.qos import LATCHED_QOS, STREAM_QOS, VIEW_QOS
 from snn_nav.ros.nodes.runtime import BaseNode, Param, main as run_node
@@ -56,7 +56,8 @@ class SimNode(BaseNode):
     EXECUTABLE = 'sim_node'
     ROLE = Role.STEPPER
     PARAMETERS = (
-        Param('scenario', '1', 'scenario number (1), name (scenario1) or YAML path'),
+        Param('scenario', '1', 'scenario number (1), name (scenario1), generated room '
+              '(generated7) or YAML path'),
         Param('seed', 0, 'session seed; the world draws start poses from its world stream'),
         Param('mode', 'lockstep', 'lockstep: one step per /cmd_vel; realtime: wall clock'),
         Param('control_period_s', 1.0, 'sim time of one control step (s)'),
@@ -70,6 +71,9 @@ class SimNode(BaseNode):
         Param('republish_period_s', 0.5, 'republish the awaited step this often (s)'),
         Param('watchdog_timeout_s', 2.0, 'realtime: hold still after this long without '
               'a command (s)'),
+        Param('sensor', DEFAULT_SENSOR, 'rays: the paper\'s five rays; scan: a full-turn '
+              'scan of `beams` beams reduced to the five sectors'),
+        Param('beams', DEFAULT_SCAN_BEAMS, 'scan: beams over the full turn'),
     )
 
     def __init__(self):
@@ -82,7 +86,8 @@ class SimNode(BaseNode):
         self.period_ns = m.period_ns(self.period_s)
         self.scenario = load_scenario(p['scenario'])
         self.world = World(self.scenario, stream(p['seed'], 'world'),
-                           step_limit=int(p['step_limit']))
+                           step_limit=int(p['step_limit']), sensor=p['sensor'],
+                           n_beams=int(p['beams']))
         self.speed_m_s = self.world.step_px / PX_PER_M / self.period_s
         self.step_index = -1          # global step counter: stamps are step_index * period
         self.trial = 0
@@ -100,7 +105,7 @@ class SimNode(BaseNode):
             (m.TRIAL_OUTCOME, DiagnosticArray))}
         self.clock_pub = self.create_publisher(Clock, m.CLOCK, STREAM_QOS)
         map_pub = self.create_publisher(String, m.SCENARIO_MAP, LATCHED_QOS)
-        map_pub.publish(m.text_cdr(Path(self.scenario.source).read_text()))
+        map_pub.publish(m.text_cdr(self.scenario.text))
         markers_pub = self.create_publisher(MarkerArray, m.SCENARIO_MARKERS, LATCHED_QOS)
         markers_pub.publish(scenario_markers_cdr(self.scenario))
         self.path_pub = self.create_publisher(PathMessage, m.TRIAL_PATH, VIEW_QOS)
