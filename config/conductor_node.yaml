@@ -16,6 +16,8 @@ conductor:
     test: -1
     # folder for result.json (empty: log only)
     out: ''
+    # the agent.npz the controller started from, as result.json records it (empty: a fresh agent)
+    agent: ''
     # sim time of one control step (s), as the sim's
     control_period_s: 1.0
     # name of a recorder node to wait for: trial 1 resumes only once it subscribes every per-step topic (empty: none)

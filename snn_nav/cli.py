@@ -39,11 +39,16 @@ def _add_scenario(sub):
 def add_session_arguments(parser, out_default):
     """The arguments of one session, the same in `snn-nav run` and the ROS launcher."""
     parser.add_argument('--method', choices=METHODS, required=True)
-    parser.add_argument('--scenario', required=True, help='1, 2, 3, a name or a YAML path')
+    parser.add_argument('--scenario', required=True, nargs='+',
+                        help='1, 2, 3, a name or a YAML path; several: one agent learns in '
+                             'each in turn and is tested in each')
     parser.add_argument('--seed', type=int, default=0)
     parser.add_argument('--learn', type=int, help='learning trials (default: the paper\'s count)')
     parser.add_argument('--test', type=int, help='testing trials (default: the paper\'s count)')
     parser.add_argument('--config', help='YAML overriding the preset\'s open parameters')
+    parser.add_argument('--agent', metavar='FILE.npz',
+                        help='start from this agent (an agent.npz of --method\'s config): '
+                             'it learns on; with --learn 0 it is only tested')
     parser.add_argument('--out', default=out_default, help='output folder (result.json, ...)')
 
 
@@ -80,7 +85,23 @@ def _add_reproduce(sub):
                      help='run an ablation instead (goal_seeking: S4, S4 with each '
                           'departure of S4x alone, S4x with each undone, S4x)')
     rep.add_argument('--scheduler', help='Dask scheduler address (default: local process pool)')
-    rep.set_defaults(handler=_handler('snn_nav.experiments.reproduce:cli_reproduce'))
+    rep.add_argument('--transfer', action='store_true',
+                     help='the transfer table instead: agents trained in --train-rooms, '
+                          'tested with learning off in --test-rooms (--scenarios unused)')
+    rep.add_argument('--train-rooms', nargs='+', default=['1,2,3', '1', '2', '3'],
+                     metavar='ROOMS', help='--transfer: the train sets, each rooms joined '
+                     'by commas (default: 1,2,3 1 2 3)')
+    rep.add_argument('--test-rooms', nargs='+', default=['1', '2', '3', '4', 'generated:0-19'],
+                     metavar='ROOM', help='--transfer: the test columns, each a scenario or '
+                     'generated:A-B, generated rooms A..B in one column (default: 1 2 3 4 '
+                     'generated:0-19)')
+    rep.set_defaults(handler=_reproduce)
+
+
+def _reproduce(args):
+    """The comparison or its ablations (reproduce), or the transfer table (transfer)."""
+    module = 'transfer:cli_transfer' if args.transfer else 'reproduce:cli_reproduce'
+    return _handler(f'snn_nav.experiments.{module}')(args)
 
 
 def _add_tune(sub):

@@ -24,6 +24,14 @@ def session_streams(seed):
     return SessionStreams(*(np.random.default_rng(child) for child in children))
 
 
+def room_world_streams(seed, rooms):
+    """One world stream per room of a session of `rooms` rooms. Room 0's is the session's
+    'world' stream, so a one-room session draws what it always did; room k's is the seed's
+    child len(STREAMS) + k - 1, spawned after the three of STREAMS."""
+    children = np.random.SeedSequence(int(seed)).spawn(len(STREAMS) + rooms - 1)
+    return [np.random.default_rng(child) for child in children[:1] + children[len(STREAMS):]]
+
+
 def stream(seed, name):
     """Only the generator `name` of session `seed` (what a single node needs)."""
     return getattr(session_streams(seed), name)

@@ -13,7 +13,7 @@ from rclpy.serialization import serialize_message
 from std_msgs.msg import String, UInt32
 
 from ros_probe import Probe
-from snn_nav.experiments.session import Session
+from snn_nav.experiments.session import Session, run_session
 from snn_nav.ros.launch import build_parser, stack_commands
 from snn_nav.ros.nodes.qos import LATCHED_QOS, STREAM_QOS
 from snn_nav.wire import messages as m
@@ -65,6 +65,26 @@ def test_ros_session_follows_the_in_process_trajectory(ros_domain, spawn, tmp_pa
     assert ros == expected          # outcomes, steps, steering moves and every pose
     assert_same_agents(out / 'agent.npz', tmp_path / 'in_process.npz')
     assert json.loads((out / 'timing.json').read_text())['session_wall_s'] > 0
+
+
+def test_the_launcher_starts_from_an_agent_as_snn_nav_run_does(ros_domain, spawn, tmp_path):
+    """--agent: the controller starts from a copy of the file, which is left as it was,
+    and the session is the one `snn-nav run --agent` plays, result.json's origin too."""
+    agent = tmp_path / 'trained' / 'agent.npz'
+    run_session('S4x', '1', seed=3, n_learn=1, n_test=0, progress=False,
+                out_dir=agent.parent)
+    before = agent.read_bytes()
+    out = tmp_path / 'ros'
+    process = spawn(launcher('S4x', out, '--agent', str(agent), learn=0, test=1),
+                    stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    log, _ = process.communicate(timeout=240)
+    assert process.returncode == 0, log
+    session = Session('S4x', '1', 3, agent=str(agent))
+    session.world.step_limit = STEP_LIMIT
+    expected = session.run(0, 1, progress=False)
+    assert json.loads((out / 'result.json').read_text()) == expected
+    assert expected['agent']['provenance'] == {'method': 'S4x', 'scenarios': [1], 'seed': 3}
+    assert agent.read_bytes() == before
 
 
 def watch_launcher(process, sample):

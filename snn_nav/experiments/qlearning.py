@@ -105,10 +105,12 @@ class QLearningAgent:
         best = [action for action, value in enumerate(values) if value == best_value]
         return best[0] if len(best) == 1 else best[int(self.rng.integers(len(best)))]
 
-    def save(self, path):
-        """The table, the config and the policy stream's state, as plain arrays."""
+    def save(self, path, provenance=None):
+        """The table, the config and the policy stream's state, as plain arrays;
+        provenance as SNNAgent.save stores it."""
+        extra = {} if provenance is None else {'provenance_json': np.array(json.dumps(provenance))}
         np.savez(path, q=self.q, config_json=np.array(json.dumps(asdict(self.cfg))),
-                 rng_state_json=np.array(rng_state_json(self.rng)))
+                 rng_state_json=np.array(rng_state_json(self.rng)), **extra)
 
     @classmethod
     def load(cls, path):

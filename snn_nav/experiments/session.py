@@ -4,10 +4,14 @@ Per trial: the world starts a trial, then each control step the agent gets the
 observation and the reward computed from it, answers with a steering angle, and the
 world moves; the outcome that ends the trial gives the terminal reward. Learning trials
 have plasticity on (epsilon-greedy for Q-learning); testing trials freeze the agent.
-The ROS conductor mirrors this loop over topics.
+The ROS conductor mirrors this loop over topics. A session may start from a saved
+agent (learning on from it, or only testing it), and may take several rooms: one agent
+learns in each in turn and is tested in each.
 """
+import dataclasses
 import json
 import sys
+import zipfile
 from pathlib import Path
 from typing import Callable, NamedTuple
 
@@ -19,7 +23,7 @@ from sim_node.world import Outcome, World
 from snn_nav.experiments import qlearning
 from snn_nav.experiments import probe as policy_probe
 from snn_nav.experiments.methods import method_config, method_family
-from snn_nav.seeds import session_streams
+from snn_nav.seeds import room_world_streams, session_streams
 from snn_nav.snn import config, rewards
 from snn_nav.snn.agent import SNNAgent
 
@@ -44,16 +48,73 @@ def movement_threshold_deg(cfg):
     return cfg.steering.movement_threshold_deg
 
 
-def build_learner(method, overrides, streams):
-    """The learner of a method (methods.METHODS) with its config overrides applied."""
+def build_learner(method, overrides, streams, agent=None):
+    """The learner of a method (methods.METHODS) with its config overrides applied;
+    with `agent` (an agent.npz), the agent saved there (load_agent) instead of a new one."""
     cfg = method_config(method, overrides)
+    if agent is not None:
+        agent = load_agent(agent, method, overrides)
+    elif method == 'Q':
+        agent = qlearning.QLearningAgent(cfg, streams.policy)
+    else:
+        agent = SNNAgent(cfg, streams.network)
     if method == 'Q':
-        return Learner(qlearning.QLearningAgent(cfg, streams.policy),
-                       lambda obs, outcome: qlearning.q_reward(obs, outcome, cfg),
+        return Learner(agent, lambda obs, outcome: qlearning.q_reward(obs, outcome, cfg),
                        movement_threshold_deg(cfg))
-    return Learner(SNNAgent(cfg, streams.network),
-                   lambda obs, outcome: rewards.group_rewards(obs, outcome, cfg),
+    return Learner(agent, lambda obs, outcome: rewards.group_rewards(obs, outcome, cfg),
                    movement_threshold_deg(cfg))
+
+
+def load_agent(path, method, overrides=None):
+    """The agent saved in `path`, if it is what `method` with `overrides` builds.
+
+    Else ValueError naming the file: it cannot be read, holds the other kind of learner,
+    or another config (another preset, or other overrides) whose differing fields it names.
+    """
+    where = f'--agent {path}'
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            kind = 'Q' if 'q' in data.files else 'SNN' if 'm_ih' in data.files else None
+    except OSError as error:
+        raise ValueError(f'{where}: cannot be read ({error.strerror or error})') from None
+    except (ValueError, zipfile.BadZipFile):
+        raise ValueError(f'{where}: is not an agent.npz (no .npz archive)') from None
+    wanted = 'Q' if method == 'Q' else 'SNN'
+    if kind != wanted:
+        held = {'Q': 'a Q-learning agent', 'SNN': 'an SNN agent', None: 'no agent'}
+        raise ValueError(f'{where}: holds {held[kind]}; --method {method} needs {held[wanted]}')
+    try:
+        agent = (qlearning.QLearningAgent if kind == 'Q' else SNNAgent).load(path)
+    except (KeyError, ValueError) as error:
+        raise ValueError(f'{where}: {error}') from None
+    differing = config_differences(agent.cfg, method_config(method, overrides))
+    if differing:
+        shown = ', '.join(differing[:4]) + (f' and {len(differing) - 4} more'
+                                            if len(differing) > 4 else '')
+        raise ValueError(f'{where}: its config is not --method {method}\'s'
+                         f'{" with --config" if overrides else ""}: it differs in {shown}')
+    return agent
+
+
+def config_differences(saved, wanted):
+    """The dotted names of the fields in which two configs of one kind differ."""
+    def flat(data, prefix=''):
+        for name, value in data.items():
+            if isinstance(value, dict):
+                yield from flat(value, f'{prefix}{name}.')
+            else:
+                yield f'{prefix}{name}', value
+    saved, wanted = dict(flat(dataclasses.asdict(saved))), dict(flat(dataclasses.asdict(wanted)))
+    return [name for name in wanted if saved.get(name) != wanted[name]]
+
+
+def agent_origin(path):
+    """result.json's 'agent' of a session started from `path`: the file, and the
+    provenance `snn-nav run` stored in it ('unknown' for a file without one)."""
+    with np.load(path, allow_pickle=False) as data:
+        provenance = (json.loads(str(data['provenance_json']))
+                      if 'provenance_json' in data.files else 'unknown')
+    return {'file': str(path), 'provenance': provenance}
 
 
 def run_trial(world, learner, schedule, learning):
@@ -98,12 +159,34 @@ def session_phases(scenario, method, n_learn=None, n_test=None):
     return phases
 
 
+def room_plan(scenarios, method, n_learn=None, n_test=None):
+    """[(room index, phase, start schedule, learning)] per trial of a session in its rooms.
+
+    The learning phase takes the rooms in turn, one trial each, until each has had its
+    count (session_phases: the paper's, or n_learn per room); then each room's testing
+    trials, room after room. With one room, session_phases' trials in its order.
+    """
+    per_room = [session_phases(scenario, method, n_learn, n_test) for scenario in scenarios]
+    plan = []
+    for position in range(max(learning[1] for learning, _ in per_room)):
+        plan += [(room, phase, schedule, learning)
+                 for room, ((phase, count, schedule, learning), _) in enumerate(per_room)
+                 if position < count]
+    return plan + [(room, phase, schedule, learning)
+                   for room, (_, (phase, count, schedule, learning)) in enumerate(per_room)
+                   for _ in range(count)]
+
+
+def scenario_key(scenario):
+    """How result.json names a scenario: its number, else its file."""
+    return scenario.number if scenario.number is not None else scenario.source
+
+
 def session_result(method, scenario, seed, trials):
     """The result.json dict of a session from its trial records (each with its phase)."""
     sr_learning, nmv_learning = phase_metrics(trials, 'learning')
     sr_testing, nmv_testing = phase_metrics(trials, 'testing')
-    number = scenario.number
-    return {'method': method, 'scenario': number if number is not None else scenario.source,
+    return {'method': method, 'scenario': scenario_key(scenario),
             'seed': int(seed), 'sr_learning': sr_learning, 'sr_testing': sr_testing,
             'nmv_learning': nmv_learning, 'nmv_testing': nmv_testing, 'trials': trials}
 
@@ -117,58 +200,102 @@ def phase_metrics(trials, phase):
     return successes / len(chosen), float(np.mean([t['steering_moves'] for t in chosen]))
 
 
-class Session:
-    """A world and an agent for one (method, scenario, seed); run() plays the protocol."""
+def scenario_specs(scenario):
+    """A session's rooms: one scenario (number, name or YAML path) or a list of them."""
+    specs = list(scenario) if isinstance(scenario, (list, tuple)) else [scenario]
+    if not specs:
+        raise ValueError('a session needs at least one scenario')
+    return specs
 
-    def __init__(self, method, scenario, seed, overrides=None):
+
+class Session:
+    """A world per room and one agent for (method, rooms, seed); run() plays the protocol.
+
+    Room k's world draws from the seed's room_world_streams[k]. agent: an agent.npz to
+    start from (load_agent); it brings its own random stream, so the seed then draws the
+    worlds only.
+    """
+
+    def __init__(self, method, scenario, seed, overrides=None, agent=None):
         self.method = method
-        self.scenario = load_scenario(str(scenario))
+        self.scenarios = [load_scenario(str(spec)) for spec in scenario_specs(scenario)]
         self.seed = int(seed)
         streams = session_streams(self.seed)
-        self.world = World(self.scenario, streams.world)
-        self.learner = build_learner(method, overrides, streams)
+        self.worlds = [World(scenario, rng) for scenario, rng in
+                       zip(self.scenarios, room_world_streams(self.seed, len(self.scenarios)))]
+        self.learner = build_learner(method, overrides, streams, agent)
+        self.origin = None if agent is None else agent_origin(agent)
+
+    @property
+    def scenario(self):
+        """The first room (a one-room session's only one)."""
+        return self.scenarios[0]
+
+    @property
+    def world(self):
+        """The first room's world."""
+        return self.worlds[0]
 
     def run(self, n_learn=None, n_test=None, progress=True):
-        phases = session_phases(self.scenario, self.method, n_learn, n_test)
-        bar = tqdm(total=sum(count for _, count, _, _ in phases), unit='trial',
-                   desc=f'{self.method} {self.scenario.name} seed {self.seed}',
+        """One room: today's result.json; several: {method, scenarios, seed, rooms: [the
+        same per room]}; started from an agent, with its 'agent' (agent_origin)."""
+        plan = room_plan(self.scenarios, self.method, n_learn, n_test)
+        names = ' '.join(scenario.name for scenario in self.scenarios)
+        bar = tqdm(total=len(plan), unit='trial', desc=f'{self.method} {names} seed {self.seed}',
                    disable=not progress)
-        trials = []
-        for phase, count, schedule, learning in phases:
-            for _ in range(count):
-                record = run_trial(self.world, self.learner, schedule, learning)
-                trials.append({'phase': phase, **record})
-                bar.update()
+        trials = [[] for _ in self.scenarios]
+        for room, phase, schedule, learning in plan:
+            record = run_trial(self.worlds[room], self.learner, schedule, learning)
+            trials[room].append({'phase': phase, **record})
+            bar.update()
         bar.close()
-        return session_result(self.method, self.scenario, self.seed, trials)
+        rooms = [session_result(self.method, scenario, self.seed, room_trials)
+                 for scenario, room_trials in zip(self.scenarios, trials)]
+        result = rooms[0] if len(rooms) == 1 else {
+            'method': self.method, 'scenarios': [room['scenario'] for room in rooms],
+            'seed': self.seed, 'rooms': rooms}
+        return result if self.origin is None else {**result, 'agent': self.origin}
+
+    def provenance(self):
+        """What the agent.npz written after this session says of its training."""
+        facts = {'method': self.method,
+                 'scenarios': [scenario_key(scenario) for scenario in self.scenarios],
+                 'seed': self.seed}
+        return facts if self.origin is None else {**facts, 'started_from': self.origin}
 
 
 def run_session(method, scenario, seed, n_learn=None, n_test=None, overrides=None,
-                progress=True, out_dir=None, figures=False, probe=False):
+                progress=True, out_dir=None, figures=False, probe=False, agent=None):
     """The result.json of `snn-nav run`; with out_dir, also written there (with figures).
 
-    out_dir also gets the trained agent (agent.npz) and its policy probe (probe.json);
-    figures: the trajectories of the last learning and the first testing trial, the
-    learning curve, the probe's reflex map and, for an SNN, its weights before and after
+    scenario: one or a list (the session's rooms); agent: an agent.npz to start from.
+    out_dir also gets the trained agent (agent.npz, with the session's provenance) and
+    its policy probe (probe.json); figures: per room, the trajectories of the last
+    learning and the first testing trial and the learning curve (prefixed roomK_ with
+    several rooms), the probe's reflex map and, for an SNN, its weights before and after
     learning. probe: the returned dict also holds the probe (key 'probe'; result.json
     does not).
     """
-    session = Session(method, scenario, seed, overrides)
-    agent = session.learner.agent
-    weights_before = weight_groups(agent)
+    if agent is not None and out_dir is not None and \
+            Path(agent).resolve() == (Path(out_dir) / 'agent.npz').resolve():
+        raise ValueError(f'--agent {agent}: is the agent.npz this session writes into '
+                         f'--out {out_dir}; give another --out')
+    session = Session(method, scenario, seed, overrides, agent)
+    trained = session.learner.agent
+    weights_before = weight_groups(trained)
     result = session.run(n_learn, n_test, progress)
     document = None
     if out_dir is not None:
         out_dir = Path(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)
         (out_dir / 'result.json').write_text(json.dumps(result))
-        agent.save(out_dir / 'agent.npz')
-        document = policy_probe.write_probe(agent, out_dir, figure=figures)
+        trained.save(out_dir / 'agent.npz', provenance=session.provenance())
+        document = policy_probe.write_probe(trained, out_dir, figure=figures)
         if figures:
-            write_figures(result, session.scenario, out_dir, weights_before,
-                          weight_groups(agent))
+            write_figures(result, session.scenarios, out_dir, weights_before,
+                          weight_groups(trained))
     if probe:
-        result = {**result, 'probe': document or policy_probe.probe(agent)}
+        result = {**result, 'probe': document or policy_probe.probe(trained)}
     return result
 
 
@@ -179,18 +306,24 @@ def weight_groups(agent):
     return agent.weight_groups()
 
 
-def write_figures(result, scenario, out_dir, weights_before, weights_after):
+def write_figures(result, scenarios, out_dir, weights_before, weights_after):
     """The session's PNGs (see run_session) into out_dir."""
     from snn_nav.experiments import plots
-    label = f'{result["method"]}, {scenario.name}, seed {result["seed"]}'
-    for phase, pick in (('learning', -1), ('testing', 0)):
-        trials = [trial for trial in result['trials'] if trial['phase'] == phase]
-        if trials:
-            trial = trials[pick]
-            plots.trajectory_figure(scenario, [trial], out_dir / f'trajectory_{phase}.png',
-                                    f'{label}: a {phase} trial ({trial["outcome"]})')
-    plots.learning_curve(result, out_dir / 'learning_curve.png')
+    rooms = result.get('rooms', [result])
+    for index, (room, scenario) in enumerate(zip(rooms, scenarios)):
+        prefix = '' if len(rooms) == 1 else f'room{index + 1}_'
+        label = f'{room["method"]}, {scenario.name}, seed {room["seed"]}'
+        for phase, pick in (('learning', -1), ('testing', 0)):
+            trials = [trial for trial in room['trials'] if trial['phase'] == phase]
+            if trials:
+                trial = trials[pick]
+                plots.trajectory_figure(scenario, [trial],
+                                        out_dir / f'{prefix}trajectory_{phase}.png',
+                                        f'{label}: a {phase} trial ({trial["outcome"]})')
+        plots.learning_curve(room, out_dir / f'{prefix}learning_curve.png')
     if weights_before is not None:
+        label = (f'{result["method"]}, {" ".join(scenario.name for scenario in scenarios)}, '
+                 f'seed {result["seed"]}')
         plots.weight_histograms(weights_before, weights_after, out_dir / 'weights.png',
                                 f'{label}: weights before and after learning')
 
@@ -200,14 +333,15 @@ def cli_run(args):
         overrides = config.load_overrides(args.config) if args.config else None
         result = run_session(args.method, args.scenario, args.seed, args.learn, args.test,
                              overrides, progress=True, out_dir=args.out,
-                             figures=not args.no_figures)
-    except ValueError as error:          # ScenarioError, ConfigError, bad counts
+                             figures=not args.no_figures, agent=args.agent)
+    except ValueError as error:          # ScenarioError, ConfigError, bad counts, agents
         print(f'snn-nav run: {error}', file=sys.stderr)
         return 2
-    print(f'{result["method"]} scenario {result["scenario"]} seed {result["seed"]}: '
-          f'SR learning {percent_text(result["sr_learning"])}, '
-          f'testing {percent_text(result["sr_testing"])}; '
-          f'N_mv testing {result["nmv_testing"]}; written to {args.out}/result.json')
+    lines = [f'{room["method"]} scenario {room["scenario"]} seed {room["seed"]}: '
+             f'SR learning {percent_text(room["sr_learning"])}, '
+             f'testing {percent_text(room["sr_testing"])}; '
+             f'N_mv testing {room["nmv_testing"]}' for room in result.get('rooms', [result])]
+    print('\n'.join(lines) + f'; written to {args.out}/result.json')
     return 0
 
 

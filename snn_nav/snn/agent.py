@@ -11,6 +11,7 @@ All random draws (initial weights, Poisson spikes) come from the one Generator t
 agent is given, the session's 'network' stream.
 """
 import functools
+import json
 from dataclasses import dataclass
 from typing import Optional
 
@@ -294,16 +295,20 @@ class SNNAgent:
                            minlength=len(self.spike_group_names)).astype(np.int64)
 
     # -- persistence -------------------------------------------------------------------
-    def save(self, path):
+    def save(self, path, provenance=None):
         """Weights, config, RNG state and network state as plain arrays (no pickle).
 
         A network at rest (between trials, or before its first window) has no state
         worth writing: `load` rests it again. So a checkpoint at a trial end, the
         controller node's, is half the size and takes 1.2 instead of 2.8 ms.
+        provenance: JSON-ready facts on where the agent was trained, stored as
+        provenance_json for whoever starts from the file (`load` ignores it).
         """
         self._require_no_pending('save')
         arrays = {} if self.at_rest else {f'state_{name}': self.state[name]
                                           for name in STATE_ARRAYS}
+        if provenance is not None:
+            arrays['provenance_json'] = np.array(json.dumps(provenance))
         if self.cfg.plasticity.reward_baseline_tau_steps:
             arrays['reward_baseline'] = self.reward_baseline
         np.savez(path, m_ih=self.m_ih, m_ho=self.m_ho,

@@ -32,7 +32,8 @@ from std_srvs.srv import Trigger
 from sim_node.scenario import load_scenario
 from snn_nav.bags.trial_rebuild import TrialRebuilder
 from snn_nav.experiments.methods import METHODS, method_config
-from snn_nav.experiments.session import movement_threshold_deg, session_phases, session_result
+from snn_nav.experiments.session import agent_origin, movement_threshold_deg, session_phases, \
+    session_result
 from snn_nav.ros.nodes.qos import LATCHED_QOS, STREAM_QOS, subscribe_steps
 from snn_nav.ros.nodes.runtime import BaseNode, Param, main as run_node
 from snn_nav.ros.scheduling import Role
@@ -60,6 +61,8 @@ class ConductorNode(BaseNode):
         Param('learn', -1, 'learning trials (-1: the paper\'s count)'),
         Param('test', -1, 'testing trials (-1: the paper\'s count)'),
         Param('out', '', 'folder for result.json (empty: log only)'),
+        Param('agent', '', 'the agent.npz the controller started from, as result.json '
+              'records it (empty: a fresh agent)'),
         Param('control_period_s', 1.0, 'sim time of one control step (s), as the sim\'s'),
         Param('recorder', '', 'name of a recorder node to wait for: trial 1 resumes only '
               'once it subscribes every per-step topic and its bag holds step 0 (empty: '
@@ -80,6 +83,7 @@ class ConductorNode(BaseNode):
             method_config(self.method, overrides))
         self.rebuilder = TrialRebuilder(float(p['control_period_s']), self.movement_threshold_deg)
         self.controller = m.controller_node_name(self.method)
+        self.origin = agent_origin(p['agent']) if p['agent'] else None
         self.trials = []
         self.trials_ended = None       # the controller's count; None until the loop is live
         self.started = False
@@ -244,6 +248,8 @@ class ConductorNode(BaseNode):
 
     def finish(self):
         result = session_result(self.method, self.scenario, self.params['seed'], self.trials)
+        if self.origin is not None:                # as Session.run records it
+            result = {**result, 'agent': self.origin}
         if self.params['out']:
             out = Path(self.params['out'])
             out.mkdir(parents=True, exist_ok=True)

@@ -1,0 +1,239 @@
+"""The transfer table (`snn-nav reproduce --transfer`): agents trained in some rooms,
+tested with learning off in others.
+
+Per method, train set and seed, one session learns in the train set's rooms (taken in
+turn, the paper's learning count in each; `session.room_plan`) and saves its agent;
+then, per test room, a session of the same seed starts from that agent and only tests
+it (`--agent`, `--learn 0`). A column of the table is one test room or a group of them
+(generated rooms A-B): a seed's SR in a group is its mean over the group's rooms. Cells
+give the mean over seeds with its 95% t-interval and the worst seed. Both stages run
+on the sweep's pool or Dask cluster; with Dask, OUT must be on a file system the
+workers share (they read the agents and generated rooms from it).
+"""
+import json
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from sim_node.scenario import load_scenario
+from snn_nav.experiments import stats, sweep
+from snn_nav.experiments.reproduce import QUICK
+
+GENERATED = re.compile(r'generated:(\d+)(?:-(\d+))?')
+
+
+def train_rooms(spec):
+    """The rooms of a train set given as '1,2,3' (numbers, names or YAML paths)."""
+    rooms = [room for room in spec.split(',') if room]
+    if not rooms:
+        raise ValueError(f'--train-rooms {spec!r}: names no room')
+    for room in rooms:                 # a bad name fails here, before any run starts
+        try:
+            load_scenario(room)
+        except ValueError as error:
+            raise ValueError(f'--train-rooms {spec}: {error}') from None
+    return rooms
+
+
+def test_columns(specs, folder):
+    """[(column label, [room, ...])] of --test-rooms. A scenario (number, name or YAML
+    path) is a column of its own; generated:A-B (or generated:K) is one column of rooms
+    A..B, each written into folder by `snn-nav scenario generate --seed K`."""
+    columns = []
+    for spec in specs:
+        match = GENERATED.fullmatch(spec)
+        if spec.startswith('generated') and not match:
+            raise ValueError(f'--test-rooms {spec!r}: expected generated:K or generated:A-B')
+        if match:
+            first, last = int(match[1]), int(match[2] or match[1])
+            if last < first:
+                raise ValueError(f'--test-rooms {spec!r}: the range runs backwards')
+            label = f'generated {first}' + (f'-{last}' if last > first else '')
+            columns.append((label, [generated_room(seed, folder)
+                                    for seed in range(first, last + 1)]))
+        else:
+            load_scenario(spec)
+            columns.append((f'scenario {spec}' if spec.isdigit() else Path(spec).stem, [spec]))
+    return columns
+
+
+def generated_room(seed, folder):
+    """The YAML path of generated room `seed`, written by the generator's command."""
+    path = Path(folder) / f'generated{seed}.yaml'
+    path.parent.mkdir(parents=True, exist_ok=True)
+    command = [sys.executable, '-m', 'snn_nav.cli', 'scenario', 'generate', '--seed',
+               str(seed), '--out', str(path)]
+    run = subprocess.run(command, capture_output=True, text=True)
+    if run.returncode != 0:
+        said = (run.stderr.strip().splitlines() or ['no message'])[-1]
+        raise ValueError(f'--test-rooms generated:{seed}: `snn-nav scenario generate --seed '
+                         f'{seed}` failed (exit {run.returncode}): {said}')
+    return str(path)
+
+
+def training_specs(methods, train_sets, seeds, folder, n_learn=None):
+    """One learning-only session per (method, train set, seed), its agent into folder."""
+    return [{'method': method, 'scenario': rooms, 'seed': seed, 'n_learn': n_learn,
+             'n_test': 0, 'progress': False,
+             'out_dir': str(Path(folder) / f'{method}_{"+".join(Path(r).stem for r in rooms)}'
+                            f'_seed{seed}')}
+            for method in methods for rooms in train_sets for seed in seeds]
+
+
+def testing_specs(training, columns, n_test=None):
+    """(column label, spec) per trained agent and test room: learning off, the agent's seed."""
+    return [(label, {'method': spec['method'], 'scenario': room, 'seed': spec['seed'],
+                     'n_learn': 0, 'n_test': n_test, 'progress': False,
+                     'agent': str(Path(spec['out_dir']) / 'agent.npz')})
+            for spec in training for label, rooms in columns for room in rooms]
+
+
+def summarise(training, trained, tests, tested):
+    """One row per (method, train set, column): the seeds' SR in that column (each
+    seed's mean over the column's rooms), their mean, 95% CI and spread; the training
+    sessions' learning SR (mean over their rooms) beside it."""
+    origin = {}                        # agent file: (method, train set), learning SRs
+    for spec, result in zip(training, trained):
+        rooms = result.get('rooms', [result])
+        origin[str(Path(spec['out_dir']) / 'agent.npz')] = (
+            (spec['method'], tuple(spec['scenario'])),
+            float(np.mean([room['sr_learning'] for room in rooms])))
+    learned, cells = {}, {}
+    for key, sr_learning in origin.values():
+        learned.setdefault(key, []).append(sr_learning)
+    for (label, spec), result in zip(tests, tested):
+        (method, train), _ = origin[spec['agent']]
+        cells.setdefault((method, train, label), {}).setdefault(spec['seed'], {})[
+            spec['scenario']] = result['sr_testing']
+    rows = []
+    for (method, train, label), by_seed in cells.items():
+        per_seed = [float(np.mean(list(rooms.values()))) for rooms in by_seed.values()]
+        mean, ci95 = stats.mean_ci95(per_seed)
+        rooms = list(next(iter(by_seed.values())))
+        row = {'method': method, 'trained_on': list(train), 'tested_on': label,
+               'rooms': rooms, 'seeds': len(per_seed), 'sr_testing': mean,
+               'sr_testing_ci95': [max(ci95[0], 0.0), min(ci95[1], 1.0)],
+               'sr_testing_seeds': {'min': min(per_seed), 'median': float(np.median(per_seed)),
+                                    'max': max(per_seed)},
+               'sr_learning_training': float(np.mean(learned[(method, train)]))}
+        if len(rooms) > 1:
+            row['sr_testing_rooms'] = {str(room): float(np.mean([seed[room] for seed in
+                                                                 by_seed.values()]))
+                                       for room in rooms}
+        rows.append(row)
+    return rows
+
+
+def _percent(value):
+    return f'{100 * value:.0f}%'
+
+
+def table_markdown(summary, command, wall_s):
+    """Per method, a table of train sets (rows) by test columns; then, per column of
+    several rooms, each room's mean over seeds."""
+    lines = ['## Transfer: trained with learning on, tested with learning off', '',
+             f'Command: `{command}`  ', f'Wall time: {wall_s:.0f} s', '',
+             'Testing SR of agents trained in the rooms of a row (in turn, the paper\'s '
+             'learning count in each), tested with learning off: the mean over seeds '
+             '[95% t-interval], then the worst seed. A column of several rooms takes each '
+             'seed\'s mean over them. SR-learn is the training sessions\' learning SR.', '']
+    for method in dict.fromkeys(row['method'] for row in summary):
+        rows = [row for row in summary if row['method'] == method]
+        columns = list(dict.fromkeys(row['tested_on'] for row in rows))
+        trains = list(dict.fromkeys(tuple(row['trained_on']) for row in rows))
+        cell = {(tuple(row['trained_on']), row['tested_on']): row for row in rows}
+        lines += [f'### {method}, {rows[0]["seeds"]} seeds', '',
+                  '| trained on | SR-learn | ' + ' | '.join(columns) + ' |',
+                  '|---|---|' + '---|' * len(columns)]
+        for train in trains:
+            first = cell[(train, columns[0])]
+            lines.append(
+                f'| {_train_label(train)} '
+                f'| {_percent(first["sr_learning_training"])} | '
+                + ' | '.join(_transfer_cell(cell[(train, column)]) for column in columns) + ' |')
+        lines.append('')
+        for column in columns:
+            grouped = [cell[(train, column)] for train in trains]
+            if 'sr_testing_rooms' in grouped[0]:
+                names = [Path(room).stem for room in grouped[0]['sr_testing_rooms']]
+                lines += [f'{method} in each room of {column} (mean over seeds):', '',
+                          '| trained on | ' + ' | '.join(names) + ' |',
+                          '|---|' + '---|' * len(names)]
+                lines += ['| ' + _train_label(row['trained_on']) + ' | '
+                          + ' | '.join(_percent(value) for value in
+                                       row['sr_testing_rooms'].values()) + ' |'
+                          for row in grouped]
+                lines.append('')
+    return '\n'.join(lines)
+
+
+def _train_label(rooms):
+    """'1+2+3': a train set's rooms as the table names them (a YAML file by its stem)."""
+    return '+'.join(Path(str(room)).stem for room in rooms)
+
+
+def _transfer_cell(row):
+    low, high = row['sr_testing_ci95']
+    return (f'{_percent(row["sr_testing"])} [{100 * low:.0f}, {100 * high:.0f}], '
+            f'worst {_percent(row["sr_testing_seeds"]["min"])}')
+
+
+def transfer(methods, train_sets, test_rooms, seeds, out_dir, workers=2, scheduler=None,
+             quick=False, command='snn-nav reproduce --transfer'):
+    """Train, test, write results.json and table.md to out_dir; return the summary."""
+    out_dir = Path(out_dir)
+    train_sets = [train_rooms(spec) for spec in train_sets]     # bad rooms fail first
+    columns = test_columns(test_rooms, out_dir / 'rooms')
+    out_dir.mkdir(parents=True, exist_ok=True)
+    n_learn, n_test = (QUICK['n_learn'], QUICK['n_test']) if quick else (None, None)
+    seeds = list(seeds)[:QUICK['seeds']] if quick else list(seeds)
+    start = time.perf_counter()
+    training = training_specs(methods, train_sets, seeds, out_dir / 'agents', n_learn)
+    trained = sweep.run_many(training, workers=workers, scheduler=scheduler, progress=True)
+    tests = testing_specs(training, columns, n_test)
+    tested = sweep.run_many([spec for _, spec in tests], workers=workers,
+                            scheduler=scheduler, progress=True)
+    wall_s = time.perf_counter() - start
+    summary = summarise(training, trained, tests, tested)
+    document = {
+        'command': command, 'wall_s': wall_s, 'workers': workers, 'seeds': seeds,
+        'train_sets': train_sets, 'test_columns': [[label, rooms] for label, rooms in columns],
+        'summary': summary,
+        'training': [_without_trials(result) for result in trained],
+        'runs': [dict(_without_trials(result), tested_on=label)
+                 for (label, _), result in zip(tests, tested)]}
+    (out_dir / 'results.json').write_text(json.dumps(document, indent=1))
+    (out_dir / 'table.md').write_text(table_markdown(summary, command, wall_s))
+    return summary
+
+
+def _without_trials(result):
+    """A result.json without its trial records (one room, or each of several)."""
+    if 'rooms' in result:
+        return {**result, 'rooms': [_without_trials(room) for room in result['rooms']]}
+    return {key: value for key, value in result.items() if key != 'trials'}
+
+
+def cli_transfer(args):
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    command = ' '.join(
+        ['snn-nav reproduce --transfer', f'--seeds {args.seeds}',
+         f'--first-seed {args.first_seed}', f'--workers {args.workers}',
+         '--methods ' + ' '.join(args.methods), '--train-rooms ' + ' '.join(args.train_rooms),
+         '--test-rooms ' + ' '.join(args.test_rooms), f'--out {args.out}']
+        + (['--quick'] if args.quick else []))
+    try:
+        if args.ablation:
+            raise ValueError('--transfer and --ablation: choose one')
+        transfer(args.methods, args.train_rooms, args.test_rooms, seeds, args.out,
+                 workers=args.workers, scheduler=args.scheduler, quick=args.quick,
+                 command=command)
+    except (sweep.SweepError, ValueError) as error:
+        print(f'snn-nav reproduce: {error}', file=sys.stderr)
+        return 2
+    print((Path(args.out) / 'table.md').read_text())
+    return 0
