@@ -54,7 +54,7 @@ def test_a_saved_agent_only_tested_drives_as_the_trained_agent_in_memory(tmp_pat
     untrained = run_session(method, room, seed=1010, n_learn=0, n_test=2, progress=False)
     assert {key: value for key, value in tested.items() if key != 'agent'} == expected
     assert expected['trials'] != untrained['trials']
-    assert tested['agent'] == {'file': str(agent), 'provenance': {
+    assert tested['agent'] == {'file': str(agent.resolve()), 'provenance': {
         'method': method, 'scenarios': [room], 'seed': 1010}}
 
     before, after = saved(agent, *weights), saved(tmp_path / 'b' / 'agent.npz', *weights)
@@ -101,7 +101,8 @@ def test_an_agent_saved_without_provenance_is_of_unknown_origin(tmp_path):
     session.learner.agent.save(tmp_path / 'old.npz')
     result = run_session('S4x', '2', seed=0, n_learn=0, n_test=1, progress=False,
                          agent=str(tmp_path / 'old.npz'))
-    assert result['agent'] == {'file': str(tmp_path / 'old.npz'), 'provenance': 'unknown'}
+    assert result['agent'] == {'file': str((tmp_path / 'old.npz').resolve()),
+                               'provenance': 'unknown'}
 
 
 def test_rooms_take_turns_in_learning_then_each_is_tested(tmp_path):

@@ -109,12 +109,13 @@ def config_differences(saved, wanted):
 
 
 def agent_origin(path):
-    """result.json's 'agent' of a session started from `path`: the file, and the
-    provenance `snn-nav run` stored in it ('unknown' for a file without one)."""
+    """result.json's 'agent' of a session started from `path`: the file (absolute: in
+    process and over ROS alike), and the provenance `snn-nav run` stored in it
+    ('unknown' for a file without one)."""
     with np.load(path, allow_pickle=False) as data:
         provenance = (json.loads(str(data['provenance_json']))
                       if 'provenance_json' in data.files else 'unknown')
-    return {'file': str(path), 'provenance': provenance}
+    return {'file': str(Path(path).resolve()), 'provenance': provenance}
 
 
 def run_trial(world, learner, schedule, learning):
