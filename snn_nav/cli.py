@@ -43,8 +43,10 @@ def add_session_arguments(parser, out_default):
                         help='1, 2, 3, a name or a YAML path; several: one agent learns in '
                              'each in turn and is tested in each')
     parser.add_argument('--seed', type=int, default=0)
-    parser.add_argument('--learn', type=int, help='learning trials (default: the paper\'s count)')
-    parser.add_argument('--test', type=int, help='testing trials (default: the paper\'s count)')
+    parser.add_argument('--learn', type=int,
+                        help='learning trials per room (default: the paper\'s count)')
+    parser.add_argument('--test', type=int,
+                        help='testing trials per room (default: the paper\'s count)')
     parser.add_argument('--config', help='YAML overriding the preset\'s open parameters')
     parser.add_argument('--agent', metavar='FILE.npz',
                         help='start from this agent (an agent.npz of --method\'s config): '
