@@ -193,18 +193,29 @@ def test_quick_transfer_writes_a_row_per_train_set_and_a_column_per_test_room(tm
     out = tmp_path / 'transfer'
     assert main(['reproduce', '--transfer', '--quick', '--seeds', '2', '--first-seed', '1000',
                  '--methods', 'S4x', '--workers', '1', '--train-rooms', f'{room_a},{room_b}',
-                 room_b, '--test-rooms', room_a, '2', '--out', str(out)]) == 0
+                 room_b, '--test-rooms', room_a, 'generated:0-1', '--out', str(out)]) == 0
     document = json.loads((out / 'results.json').read_text())
-    assert [(row['trained_on'], row['tested_on'], row['seeds']) for row in document['summary']] \
-        == [([room_a, room_b], 'room_a', 2), ([room_a, room_b], 'scenario 2', 2),
-            ([room_b], 'room_a', 2), ([room_b], 'scenario 2', 2)]
-    assert len(document['training']) == 2 * 2 and len(document['runs']) == 2 * 2 * 2
+    assert [(row['trained_on'], row['tested_on'], row['rooms'], row['seeds'])
+            for row in document['summary']] == [
+        ([room_a, room_b], 'room_a', [room_a], 2),
+        ([room_a, room_b], 'generated 0-1', ['generated0', 'generated1'], 2),
+        ([room_b], 'room_a', [room_a], 2),
+        ([room_b], 'generated 0-1', ['generated0', 'generated1'], 2)]
+    assert len(document['training']) == 2 * 2 and len(document['runs']) == 2 * 2 * 3
     for run in document['runs']:            # learning off, one testing trial (--quick)
         assert run['sr_learning'] is None and run['sr_testing'] in (0.0, 1.0)
+    for row in document['summary']:        # a seed's SR in a column: its rooms' mean
+        runs = [run for run in document['runs'] if run['tested_on'] == row['tested_on']
+                and run['agent']['provenance']['scenarios'] == row['trained_on']]
+        per_seed = [np.mean([run['sr_testing'] for run in runs if run['seed'] == seed])
+                    for seed in (1000, 1001)]
+        assert row['sr_testing'] == pytest.approx(np.mean(per_seed))
+        assert row['sr_testing_seeds']['min'] == pytest.approx(min(per_seed))
     both = json.loads((out / 'agents' / 'S4x_room_a+room_b_seed1000' / 'result.json')
                       .read_text())
     assert [[t['phase'] for t in room['trials']] for room in both['rooms']] == \
         [['learning'] * 2] * 2
     table = (out / 'table.md').read_text()
-    assert '| trained on | SR-learn | room_a | scenario 2 |' in table
+    assert '| trained on | SR-learn | room_a | generated 0-1 |' in table
     assert '| room_a+room_b | ' in table and '| room_b | ' in table
+    assert '| trained on | generated0 | generated1 |' in table

@@ -8,22 +8,22 @@ it (`--agent`, `--learn 0`). A column of the table is one test room or a group o
 (generated rooms A-B): a seed's SR in a group is its mean over the group's rooms. Cells
 give the mean over seeds with its 95% t-interval and the worst seed. Both stages run
 on the sweep's pool or Dask cluster; with Dask, OUT must be on a file system the
-workers share (they read the agents and generated rooms from it).
+workers share (they read the agents from it).
 """
 import json
 import re
-import subprocess
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
+from sim_node.rooms import PREFIX as GENERATED_PREFIX
 from sim_node.scenario import load_scenario
 from snn_nav.experiments import stats, sweep
 from snn_nav.experiments.reproduce import QUICK
 
-GENERATED = re.compile(r'generated:(\d+)(?:-(\d+))?')
+GENERATED = re.compile(GENERATED_PREFIX + r':(\d+)(?:-(\d+))?')
 
 
 def train_rooms(spec):
@@ -39,40 +39,30 @@ def train_rooms(spec):
     return rooms
 
 
-def test_columns(specs, folder):
-    """[(column label, [room, ...])] of --test-rooms. A scenario (number, name or YAML
-    path) is a column of its own; generated:A-B (or generated:K) is one column of rooms
-    A..B, each written into folder by `snn-nav scenario generate --seed K`."""
+def test_columns(specs):
+    """[(column label, [room, ...])] of --test-rooms. A scenario (number, name, generated
+    room or YAML path) is a column of its own; generated:A-B (or generated:K) is one
+    column of the generated rooms A..B (sim_node.rooms)."""
     columns = []
     for spec in specs:
         match = GENERATED.fullmatch(spec)
-        if spec.startswith('generated') and not match:
-            raise ValueError(f'--test-rooms {spec!r}: expected generated:K or generated:A-B')
+        if spec.startswith(f'{GENERATED_PREFIX}:') and not match:
+            raise ValueError(f'--test-rooms {spec!r}: expected {GENERATED_PREFIX}:K or '
+                             f'{GENERATED_PREFIX}:A-B')
         if match:
             first, last = int(match[1]), int(match[2] or match[1])
             if last < first:
                 raise ValueError(f'--test-rooms {spec!r}: the range runs backwards')
-            label = f'generated {first}' + (f'-{last}' if last > first else '')
-            columns.append((label, [generated_room(seed, folder)
+            label = f'{GENERATED_PREFIX} {first}' + (f'-{last}' if last > first else '')
+            columns.append((label, [f'{GENERATED_PREFIX}{seed}'
                                     for seed in range(first, last + 1)]))
         else:
-            load_scenario(spec)
+            try:
+                load_scenario(spec)
+            except ValueError as error:
+                raise ValueError(f'--test-rooms {spec}: {error}') from None
             columns.append((f'scenario {spec}' if spec.isdigit() else Path(spec).stem, [spec]))
     return columns
-
-
-def generated_room(seed, folder):
-    """The YAML path of generated room `seed`, written by the generator's command."""
-    path = Path(folder) / f'generated{seed}.yaml'
-    path.parent.mkdir(parents=True, exist_ok=True)
-    command = [sys.executable, '-m', 'snn_nav.cli', 'scenario', 'generate', '--seed',
-               str(seed), '--out', str(path)]
-    run = subprocess.run(command, capture_output=True, text=True)
-    if run.returncode != 0:
-        said = (run.stderr.strip().splitlines() or ['no message'])[-1]
-        raise ValueError(f'--test-rooms generated:{seed}: `snn-nav scenario generate --seed '
-                         f'{seed}` failed (exit {run.returncode}): {said}')
-    return str(path)
 
 
 def training_specs(methods, train_sets, seeds, folder, n_learn=None):
@@ -187,7 +177,7 @@ def transfer(methods, train_sets, test_rooms, seeds, out_dir, workers=2, schedul
     """Train, test, write results.json and table.md to out_dir; return the summary."""
     out_dir = Path(out_dir)
     train_sets = [train_rooms(spec) for spec in train_sets]     # bad rooms fail first
-    columns = test_columns(test_rooms, out_dir / 'rooms')
+    columns = test_columns(test_rooms)
     out_dir.mkdir(parents=True, exist_ok=True)
     n_learn, n_test = (QUICK['n_learn'], QUICK['n_test']) if quick else (None, None)
     seeds = list(seeds)[:QUICK['seeds']] if quick else list(seeds)
