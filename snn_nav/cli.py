@@ -65,15 +65,20 @@ def add_session_arguments(parser, out_default):
     parser.add_argument('--out', default=out_default, help='output folder (result.json, ...)')
 
 
+def add_sensor_arguments(parser):
+    """The world's sensor, the same in `snn-nav run` and `reproduce`."""
+    parser.add_argument('--sensor', choices=('rays', 'scan'), default='rays',
+                        help='rays: the paper\'s five ultrasonic rays; scan: a full-turn scan of '
+                        '--beams beams reduced to the five sectors, as the robot bridge does')
+    parser.add_argument('--beams', type=_positive_int, default=360, help='beams of the scan')
+
+
 def _add_run(sub):
     run = sub.add_parser('run', help='one learning + testing session in one process')
     add_session_arguments(run, 'runs/latest')
     run.add_argument('--no-figures', action='store_true',
                      help='write result.json, agent.npz and probe.json only')
-    run.add_argument('--sensor', choices=('rays', 'scan'), default='rays',
-                     help='rays: the paper\'s five ultrasonic rays; scan: a full-turn scan of '
-                     '--beams beams reduced to the five sectors, as the robot bridge does')
-    run.add_argument('--beams', type=_positive_int, default=360, help='beams of the scan')
+    add_sensor_arguments(run)
     run.set_defaults(handler=_handler('snn_nav.experiments.session:cli_run'))
 
 
@@ -102,6 +107,7 @@ def _add_reproduce(sub):
                      help='run an ablation instead (goal_seeking: S4, S4 with each '
                           'departure of S4x alone, S4x with each undone, S4x)')
     rep.add_argument('--scheduler', help='Dask scheduler address (default: local process pool)')
+    add_sensor_arguments(rep)
     rep.add_argument('--fresh', action='store_true',
                      help='run every session again, ignoring those kept in OUT/sessions')
     rep.add_argument('--transfer', action='store_true',

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from sim_node.scenario import load_scenario
+from sim_node.sensors import DEFAULT_SCAN_BEAMS, DEFAULT_SENSOR
 from snn_nav.experiments import stats, sweep
 from snn_nav.experiments.probe import PATTERNS, by_pattern, target_side_difference_deg
 from snn_nav.experiments.session_store import SessionStore
@@ -78,13 +79,20 @@ ABLATIONS = {
 SUMMARY_KEYS = ('sr_learning', 'sr_testing', 'nmv_learning', 'nmv_testing')
 
 
-def grid(methods, scenarios, seeds, ablation=None, n_learn=None, n_test=None):
-    """(variant label, spec) for every run: the methods, or an ablation's variants."""
+def sensing(sensor=DEFAULT_SENSOR, n_beams=DEFAULT_SCAN_BEAMS):
+    """The spec keys of a world sensor: none for the paper's rays (their sessions, and
+    the keys they are kept under, stay as they were)."""
+    return {} if sensor == DEFAULT_SENSOR else {'sensor': sensor, 'n_beams': n_beams}
+
+
+def grid(methods, scenarios, seeds, ablation=None, n_learn=None, n_test=None, sensor=None):
+    """(variant label, spec) for every run: the methods, or an ablation's variants.
+    sensor: sensing()'s keys, added to every spec."""
     variants = (ABLATIONS[ablation] if ablation
                 else [(method, method, None) for method in methods])
     return [(label, {'method': method, 'scenario': scenario, 'seed': seed,
                      'n_learn': n_learn, 'n_test': n_test, 'overrides': overrides,
-                     'progress': False, 'probe': True})
+                     'progress': False, 'probe': True, **(sensor or {})})
             for label, method, overrides in variants
             for scenario in scenarios for seed in seeds]
 
@@ -226,7 +234,8 @@ def _scenario_key(spec):
 
 
 def reproduce(methods, scenarios, seeds, out_dir, workers=2, scheduler=None, quick=False,
-              figures=False, ablation=None, command='snn-nav reproduce', fresh=False):
+              figures=False, ablation=None, command='snn-nav reproduce', fresh=False,
+              sensor=None):
     """Run the grid, write results.json and table.md to out_dir, return the summary.
 
     Sessions kept in out_dir/sessions by an earlier call are reused, unless `fresh`.
@@ -237,7 +246,8 @@ def reproduce(methods, scenarios, seeds, out_dir, workers=2, scheduler=None, qui
     out_dir.mkdir(parents=True, exist_ok=True)
     sizes = {'n_learn': QUICK['n_learn'], 'n_test': QUICK['n_test']} if quick else {}
     seeds = list(seeds)[:QUICK['seeds']] if quick else list(seeds)
-    runs = grid(methods, [_scenario_key(s) for s in scenarios], seeds, ablation, **sizes)
+    runs = grid(methods, [_scenario_key(s) for s in scenarios], seeds, ablation,
+                sensor=sensor, **sizes)
     specs = [spec for _, spec in runs]
     if figures:
         for spec in specs:
@@ -279,6 +289,12 @@ def _run_name(spec):
     return f'{spec["method"]}_scenario{scenario}_seed{spec["seed"]}'
 
 
+def sensor_arguments(args):
+    """The table's command line for a scan sensor (nothing for the rays)."""
+    return [] if args.sensor == DEFAULT_SENSOR else [f'--sensor {args.sensor}',
+                                                      f'--beams {args.beams}']
+
+
 def cli_reproduce(args):
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     command = ('snn-nav reproduce ' + ' '.join(
@@ -287,11 +303,13 @@ def cli_reproduce(args):
         + ([] if args.ablation else ['--methods ' + ' '.join(args.methods)])
         + ['--scenarios ' + ' '.join(args.scenarios), f'--out {args.out}']
         + (['--quick'] if args.quick else []) + (['--figures'] if args.figures else [])
-        + ([f'--ablation {args.ablation}'] if args.ablation else [])))
+        + ([f'--ablation {args.ablation}'] if args.ablation else [])
+        + sensor_arguments(args)))
     try:
         reproduce(args.methods, args.scenarios, seeds, args.out, workers=args.workers,
                   scheduler=args.scheduler, quick=args.quick, figures=args.figures,
-                  ablation=args.ablation, command=command, fresh=args.fresh)
+                  ablation=args.ablation, command=command, fresh=args.fresh,
+                  sensor=sensing(args.sensor, args.beams))
     except (sweep.SweepError, ValueError) as error:   # a bad scenario or worker count,
         # an unreachable or lost scheduler, or a run that failed
         print(f'snn-nav reproduce: {error}', file=sys.stderr)

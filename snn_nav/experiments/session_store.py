@@ -20,27 +20,33 @@ from pathlib import Path
 from sim_node.scenario import load_scenario
 from snn_nav import __version__
 from snn_nav.experiments.methods import method_config
-from snn_nav.experiments.session import session_phases
+from snn_nav.experiments.session import scenario_specs, session_phases
 from snn_nav.snn.config import to_dict
 
 DIGEST_CHARS = 16
 NOT_DECIDING = ('progress',)        # spec keys that change how a run looks, not what it gives
 
 
-def session_key(spec, scenario=None):
+def session_key(spec, scenarios=None):
     """The JSON-ready dict that decides the session of `spec` (a run_session kwargs dict);
-    `scenario` is the loaded scenario of spec['scenario'], if the caller has it."""
-    scenario = scenario or load_scenario(str(spec['scenario']))
+    `scenarios`: the loaded rooms of spec['scenario'] (one, or a list), if the caller has
+    them. A session of several rooms is keyed by each room's name, content and counts."""
+    names = [str(name) for name in scenario_specs(spec['scenario'])]
+    scenarios = scenarios or [load_scenario(name) for name in names]
     method = spec['method']
-    (_, n_learn, _, _), (_, n_test, _, _) = session_phases(
-        scenario, method, spec.get('n_learn'), spec.get('n_test'))
-    content = {name: value for name, value in dataclasses.asdict(scenario).items()
-               if name != 'source'}          # where the file lies is not what it says
+    rooms = []
+    for name, scenario in zip(names, scenarios):
+        (_, n_learn, _, _), (_, n_test, _, _) = session_phases(
+            scenario, method, spec.get('n_learn'), spec.get('n_test'))
+        content = {field: value for field, value in dataclasses.asdict(scenario).items()
+                   if field != 'source'}          # where the file lies is not what it says
+        rooms.append({'scenario': name, 'scenario_content': content,
+                      'n_learn': n_learn, 'n_test': n_test})
     key = {name: value for name, value in spec.items()      # probe, figures, out_dir, ...
            if name not in NOT_DECIDING + ('overrides',)}
-    key.update(version=__version__, scenario=str(spec['scenario']), scenario_content=content,
-               seed=int(spec['seed']), n_learn=n_learn, n_test=n_test,
+    key.update(version=__version__, seed=int(spec['seed']),
                config=to_dict(method_config(method, spec.get('overrides'))))
+    key.update(rooms[0] if len(rooms) == 1 else {'scenario': names, 'rooms': rooms})
     return key
 
 
@@ -61,16 +67,17 @@ class SessionStore:
 
     def key(self, spec):
         """The session key of `spec` (`session_key`), as it reads back from JSON."""
-        name = str(spec['scenario'])
-        if name not in self._scenarios:
-            self._scenarios[name] = load_scenario(name)
-        return json.loads(canonical(session_key(spec, self._scenarios[name])))
+        names = [str(name) for name in scenario_specs(spec['scenario'])]
+        for name in names:
+            if name not in self._scenarios:
+                self._scenarios[name] = load_scenario(name)
+        return json.loads(canonical(session_key(spec, [self._scenarios[n] for n in names])))
 
     def path(self, spec, key=None):
         """The file of `spec`'s session: its label and its key's digest."""
         key = key or self.key(spec)
         digest = hashlib.sha256(canonical(key).encode()).hexdigest()[:DIGEST_CHARS]
-        scenario = Path(str(spec['scenario'])).stem
+        scenario = '+'.join(Path(str(name)).stem for name in scenario_specs(spec['scenario']))
         return self.folder / f'{spec["method"]}-scenario{scenario}-seed{spec["seed"]}-{digest}.json'
 
     def get(self, spec):

@@ -20,8 +20,9 @@ import numpy as np
 
 from sim_node.rooms import PREFIX as GENERATED_PREFIX
 from sim_node.scenario import load_scenario
-from snn_nav.experiments import stats, sweep
+from snn_nav.experiments import reproduce, stats, sweep
 from snn_nav.experiments.reproduce import QUICK
+from snn_nav.experiments.session_store import SessionStore
 
 GENERATED = re.compile(GENERATED_PREFIX + r':(\d+)(?:-(\d+))?')
 
@@ -65,10 +66,11 @@ def test_columns(specs):
     return columns
 
 
-def training_specs(methods, train_sets, seeds, folder, n_learn=None):
-    """One learning-only session per (method, train set, seed), its agent into folder."""
+def training_specs(methods, train_sets, seeds, folder, n_learn=None, sensor=None):
+    """One learning-only session per (method, train set, seed), its agent into folder;
+    sensor: reproduce.sensing()'s keys, in every spec."""
     return [{'method': method, 'scenario': rooms, 'seed': seed, 'n_learn': n_learn,
-             'n_test': 0, 'progress': False,
+             'n_test': 0, 'progress': False, **(sensor or {}),
              'out_dir': str(Path(folder) / f'{method}_{"+".join(Path(r).stem for r in rooms)}'
                             f'_seed{seed}')}
             for method in methods for rooms in train_sets for seed in seeds]
@@ -78,6 +80,7 @@ def testing_specs(training, columns, n_test=None):
     """(column label, spec) per trained agent and test room: learning off, the agent's seed."""
     return [(label, {'method': spec['method'], 'scenario': room, 'seed': spec['seed'],
                      'n_learn': 0, 'n_test': n_test, 'progress': False,
+                     **{key: spec[key] for key in ('sensor', 'n_beams') if key in spec},
                      'agent': str(Path(spec['out_dir']) / 'agent.npz')})
             for spec in training for label, rooms in columns for room in rooms]
 
@@ -173,8 +176,12 @@ def _transfer_cell(row):
 
 
 def transfer(methods, train_sets, test_rooms, seeds, out_dir, workers=2, scheduler=None,
-             quick=False, command='snn-nav reproduce --transfer'):
-    """Train, test, write results.json and table.md to out_dir; return the summary."""
+             quick=False, command='snn-nav reproduce --transfer', fresh=False, sensor=None):
+    """Train, test, write results.json and table.md to out_dir; return the summary.
+
+    Both stages keep each session in out_dir/sessions as it finishes and reuse those
+    kept by an earlier call, unless `fresh` (a test session's key names its agent's
+    file, which the same training session always writes bit for bit)."""
     out_dir = Path(out_dir)
     train_sets = [train_rooms(spec) for spec in train_sets]     # bad rooms fail first
     columns = test_columns(test_rooms)
@@ -182,11 +189,13 @@ def transfer(methods, train_sets, test_rooms, seeds, out_dir, workers=2, schedul
     n_learn, n_test = (QUICK['n_learn'], QUICK['n_test']) if quick else (None, None)
     seeds = list(seeds)[:QUICK['seeds']] if quick else list(seeds)
     start = time.perf_counter()
-    training = training_specs(methods, train_sets, seeds, out_dir / 'agents', n_learn)
-    trained = sweep.run_many(training, workers=workers, scheduler=scheduler, progress=True)
+    store = SessionStore(out_dir / 'sessions')
+    training = training_specs(methods, train_sets, seeds, out_dir / 'agents', n_learn, sensor)
+    trained = sweep.run_many(training, workers=workers, scheduler=scheduler, progress=True,
+                             store=store, fresh=fresh)
     tests = testing_specs(training, columns, n_test)
     tested = sweep.run_many([spec for _, spec in tests], workers=workers,
-                            scheduler=scheduler, progress=True)
+                            scheduler=scheduler, progress=True, store=store, fresh=fresh)
     wall_s = time.perf_counter() - start
     summary = summarise(training, trained, tests, tested)
     document = {
@@ -215,15 +224,20 @@ def cli_transfer(args):
          f'--first-seed {args.first_seed}', f'--workers {args.workers}',
          '--methods ' + ' '.join(args.methods), '--train-rooms ' + ' '.join(args.train_rooms),
          '--test-rooms ' + ' '.join(args.test_rooms), f'--out {args.out}']
-        + (['--quick'] if args.quick else []))
+        + (['--quick'] if args.quick else []) + reproduce.sensor_arguments(args))
     try:
         if args.ablation:
             raise ValueError('--transfer and --ablation: choose one')
         transfer(args.methods, args.train_rooms, args.test_rooms, seeds, args.out,
                  workers=args.workers, scheduler=args.scheduler, quick=args.quick,
-                 command=command)
+                 command=command, fresh=args.fresh,
+                 sensor=reproduce.sensing(args.sensor, args.beams))
     except (sweep.SweepError, ValueError) as error:
         print(f'snn-nav reproduce: {error}', file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f'snn-nav reproduce: interrupted; the finished sessions are kept in '
+              f'{Path(args.out) / "sessions"}: resume with the same command', file=sys.stderr)
+        return 130
     print((Path(args.out) / 'table.md').read_text())
     return 0
