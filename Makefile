@@ -18,11 +18,19 @@ $(STAMP): requirements.txt constraints.txt setup.py setup.cfg package.xml
 	$(PY) -m pip install --quiet --no-deps --no-build-isolation -e .
 	touch $(STAMP)
 
-# S4 on scenario 1 over ROS 2 (paper's trial counts), recorded; isolated where possible.
+# S4x (the extended network, which seeks the target) on scenario 1 over ROS 2 (paper's
+# trial counts), recorded, and live in Foxglove at FOXGLOVE; isolated where possible. Then
+# the paper's S4 on the same seed in one process, and the two success rates side by side.
 # BESIDE='CMD' runs CMD beside the stack, in its namespace: BESIDE='snn-nav topic hz /odom'.
+FOXGLOVE ?= 127.0.0.1:8765
 demo: $(STAMP)
-	$(PY) launch_scripts/run_experiment.py --method S4 --scenario 1 --seed 0 \
-		--out runs/demo --isolated --record bags/demo.mcap $(if $(BESIDE),--beside "$(BESIDE)")
+	@echo "demo: S4x learns scenario 1 over ROS 2. Watch it live in Foxglove: Open connection > Foxglove WebSocket > ws://$(FOXGLOVE), layout docs/foxglove/snn_nav.json"
+	$(PY) launch_scripts/run_experiment.py --method S4x --scenario 1 --seed 0 \
+		--out runs/demo --isolated --record bags/demo.mcap --foxglove $(FOXGLOVE) \
+		$(if $(BESIDE),--beside "$(BESIDE)")
+	$(VENV)/bin/snn-nav run --method S4 --scenario 1 --seed 0 --out runs/demo-s4 --no-figures
+	@$(PY) -m snn_nav.experiments.session 'S4x, the demo (ROS 2)=runs/demo/result.json' \
+		"S4, the paper's network=runs/demo-s4/result.json"
 
 test: $(STAMP)
 	$(ISOLATE) $(PY) -m pytest tests $(PYTEST_ARGS)

@@ -32,6 +32,7 @@
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-pymunk-pip</exec_depend>
   <exec_depend>python3-mcap-pip</exec_depend>
+  <exec_depend>python3-foxglove-sdk-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

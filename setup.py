@@ -29,6 +29,7 @@ CONSOLE_SCRIPTS = [
     'reward_node = snn_nav.ros.nodes.reward:main',
     'qlearning_node = snn_nav.ros.nodes.qlearning:main',
     'conductor_node = snn_nav.ros.nodes.conductor:main',
+    'viewer_node = snn_nav.ros.nodes.viewer:main',
 ]
 
 setup(

@@ -177,6 +177,18 @@ def _add_replay(sub):
     replay.set_defaults(handler=_handler('snn_nav.ros.nodes.player:cli_replay'))
 
 
+def _add_view(sub):
+    view = sub.add_parser('view', help='serve an MCAP bag to Foxglove, paced as it was recorded')
+    view.add_argument('bag', help='an MCAP bag (recorder_node, run_experiment.py --record)')
+    view.add_argument('--rate', type=float, default=1.0,
+                      help='speed factor of the recorded timeline (2: twice as fast)')
+    view.add_argument('--port', type=int, default=8765, help='WebSocket port (0: any free one)')
+    view.add_argument('--host', default='127.0.0.1', help='address to bind (the protocol has '
+                      'no authentication: anything but 127.0.0.1 is warned of)')
+    view.add_argument('--loop', action='store_true', help='play again and again (Ctrl-C ends)')
+    view.set_defaults(handler=_handler('snn_nav.bags.view:cli_view'))
+
+
 def build_parser():
     parser = argparse.ArgumentParser(
         prog='snn-nav',
@@ -184,7 +196,7 @@ def build_parser():
     parser.add_argument('--version', action='version', version=f'snn-nav {__version__}')
     sub = parser.add_subparsers(dest='command', metavar='COMMAND')
     for add in (_add_scenario, _add_run, _add_probe, _add_reproduce, _add_tune, _add_bench,
-                _add_analyze, _add_recover, _add_replay, _add_topic):
+                _add_analyze, _add_recover, _add_replay, _add_topic, _add_view):
         add(sub)
     return parser
 

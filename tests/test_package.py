@@ -16,7 +16,8 @@ BIN = Path(sys.executable).parent
 MODULE_OF_KEY = {
     'python3-numpy': 'numpy', 'python3-yaml': 'yaml', 'python3-matplotlib': 'matplotlib',
     'python3-tqdm': 'tqdm', 'python3-numba': 'numba', 'python3-pymunk-pip': 'pymunk',
-    'python3-mcap-pip': 'mcap', 'python3-pytest': 'pytest',
+    'python3-mcap-pip': 'mcap', 'python3-foxglove-sdk-pip': 'foxglove',
+    'python3-pytest': 'pytest',
 }
 
 
@@ -60,7 +61,7 @@ def test_snn_nav_version_and_subcommands():
     help_text = subprocess.run([str(BIN / 'snn-nav'), '--help'], capture_output=True,
                                text=True, check=True).stdout
     for command in ('scenario', 'run', 'reproduce', 'bench', 'analyze', 'replay', 'tune',
-                    'recover', 'topic'):
+                    'recover', 'topic', 'view'):
         assert command in help_text
 
 

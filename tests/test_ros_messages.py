@@ -362,8 +362,9 @@ def node_classes():
     from snn_nav.ros.nodes.controller import SNNControllerNode
     from snn_nav.ros.nodes.qlearning import QLearningNode
     from snn_nav.ros.nodes.reward import RewardNode
+    from snn_nav.ros.nodes.viewer import ViewerNode
     return {'sim': SimNode, 'snn_controller': SNNControllerNode, 'qlearning': QLearningNode,
-            'reward': RewardNode, 'conductor': ConductorNode}
+            'reward': RewardNode, 'conductor': ConductorNode, 'viewer': ViewerNode}
 
 
 @pytest.mark.parametrize('name', sorted(node_classes()))

@@ -214,3 +214,22 @@ def cli_run(args):
 def percent_text(fraction):
     """A success rate for people: '63%', or 'n/a' for a phase with no trials."""
     return 'n/a' if fraction is None else f'{100 * fraction:.0f}%'
+
+
+def results_side_by_side(labelled_paths):
+    """Lines 'LABEL: METHOD, seed S: SR learning L, testing T' of each (label, result.json),
+    the labels aligned: what `make demo` ends with."""
+    width = max(len(label) for label, _ in labelled_paths)
+    lines = []
+    for label, path in labelled_paths:
+        result = json.loads(Path(path).read_text())
+        lines.append(f'{label + ":":<{width + 1}} {result["method"]} on scenario '
+                     f'{result["scenario"]}, seed {result["seed"]}: SR learning '
+                     f'{percent_text(result["sr_learning"])}, testing '
+                     f'{percent_text(result["sr_testing"])}')
+    return lines
+
+
+if __name__ == '__main__':
+    # python -m snn_nav.experiments.session LABEL=DIR/result.json ...
+    print('\n'.join(results_side_by_side([arg.split('=', 1) for arg in sys.argv[1:]])))

@@ -12,7 +12,7 @@ from pathlib import Path
 from sim_node.scenario import load_scenario
 from snn_nav.cli import add_session_arguments
 from snn_nav.experiments.session import session_phases
-from snn_nav.ros.supervisor import add_stack_arguments, node_command, run_stack
+from snn_nav.ros.supervisor import add_stack_arguments, node_command, run_stack, viewer_commands
 from snn_nav.wire.messages import controller_node_name
 
 
@@ -54,6 +54,7 @@ def stack_commands(args):
             'added_latency_s': args.reward_latency_s})
     if args.record:
         commands['recorder'] = node_command('recorder', scheduling, ['--output', args.record])
+    commands.update(viewer_commands(args))
     return commands
 
 

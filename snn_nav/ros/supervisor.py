@@ -23,6 +23,10 @@ same namespace, with the same environment (ROS_DOMAIN_ID and all) and this Pytho
 scripts first on PATH, so `--isolated --beside 'snn-nav topic hz /odom'` watches a
 stack no other process can see. Its end does not stop the stack; the stack's end
 stops it (first, as it would stop a node).
+--foxglove [HOST:]PORT adds viewer_node, which serves every topic live to Foxglove
+(viewer_commands: both launchers add what it returns to their stack); with --isolated
+its port is relayed out of the namespace (snn_nav.ros.port_relay), so an app on this
+machine reaches it at the address asked for.
 """
 import argparse
 import contextlib
@@ -31,25 +35,31 @@ import os
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 from snn_nav import isolation
+from snn_nav.bags.foxglove_view import DEFAULT_HOST, DEFAULT_PORT, is_loopback, parse_address
+from snn_nav.ros import port_relay
 from snn_nav.ros.scheduling import INHERIT, THREAD_SCHEDULINGS
 
 NODE_MODULES = {
     'sim': 'sim_node.node', 'reward': 'snn_nav.ros.nodes.reward',
     'snn_controller': 'snn_nav.ros.nodes.controller', 'qlearning': 'snn_nav.ros.nodes.qlearning',
     'conductor': 'snn_nav.ros.nodes.conductor', 'recorder': 'snn_nav.ros.nodes.recorder',
+    'viewer': 'snn_nav.ros.nodes.viewer',
 }
 PARAMS_FILES = {'sim': 'sim_node.yaml', 'reward': 'reward_node.yaml',
                 'snn_controller': 'snn_controller_node.yaml',
-                'qlearning': 'qlearning_node.yaml', 'conductor': 'conductor_node.yaml'}
+                'qlearning': 'qlearning_node.yaml', 'conductor': 'conductor_node.yaml',
+                'viewer': 'viewer_node.yaml'}
 STOP_GRACE_S = 10.0
 GOODBYE_SETTLE_S = 0.1      # for the nodes still up to handle a stopped node's goodbye
 POLL_S = 0.05
 PR_SET_PDEATHSIG = 1        # linux/prctl.h
 PROG = 'launch'             # the launcher's name in its messages; run_stack sets it
+FOXGLOVE_RELAY = 'SNN_NAV_FOXGLOVE_RELAY'    # 'UNIX_PATH PORT', for the launcher inside
 
 
 def config_dir():
@@ -278,10 +288,47 @@ def add_stack_arguments(parser):
                         help='a shell command to run beside the stack, in its namespace and '
                         'environment (e.g. \'snn-nav topic hz /odom\'); stopped with it; '
                         'repeatable')
+    parser.add_argument('--foxglove', nargs='?', type=foxglove_address, metavar='[HOST:]PORT',
+                        const=f'{DEFAULT_HOST}:{DEFAULT_PORT}',
+                        help='serve every topic live to Foxglove (viewer_node; default '
+                        f'{DEFAULT_HOST}:{DEFAULT_PORT}; the protocol has no authentication)')
     parser.add_argument('--thread-scheduling', choices=THREAD_SCHEDULINGS, default=INHERIT,
                         help='every node\'s thread_scheduling parameter: loop_roles runs the '
                         'threads that must not preempt the lockstep loop SCHED_BATCH (default: '
                         'inherit, every thread as the launcher started it)')
+
+
+def foxglove_address(text):
+    """argparse type of --foxglove: 'HOST:PORT' from '[HOST:]PORT'."""
+    try:
+        host, port = parse_address(text)
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
+    return f'{host}:{port}'
+
+
+def viewer_commands(args):
+    """{'viewer': argv} of the Foxglove viewer that --foxglove asks for, else {}: what
+    each launcher adds to the node commands it builds."""
+    if args.foxglove is None:
+        return {}
+    return {'viewer': node_command('viewer', {'thread_scheduling': args.thread_scheduling,
+                                              'address': args.foxglove})}
+
+
+def relay_foxglove_out(address, folder):
+    """Listen on --foxglove's address here, for the viewer inside the namespace; the
+    FOXGLOVE_RELAY value that tells the launcher inside where the relay leads."""
+    host, port = parse_address(address)
+    if not is_loopback(host):
+        print(f'{PROG}: --foxglove {address}: the Foxglove protocol has no authentication; '
+              'anyone who can reach this port sees the run', file=sys.stderr, flush=True)
+    unix_path = str(Path(folder) / 'foxglove.sock')
+    try:
+        port = port_relay.relay_out(host, port, unix_path)
+    except OSError as error:
+        raise SystemExit(f'{PROG}: --foxglove {address}: {error.strerror or error}') from None
+    return f'{unix_path} {port}'
 
 
 def run_stack(prog, module, argv, args, build_commands, controller, prepare=None):
@@ -294,7 +341,15 @@ def run_stack(prog, module, argv, args, build_commands, controller, prepare=None
     PROG = prog
     if args.isolated and os.environ.get(isolation.INSIDE_MARK) != '1':
         inner = [sys.executable, '-m', module, *[arg for arg in argv if arg != '--isolated']]
-        return run_forwarding_signals(isolation.isolated_command(inner), isolation.isolated_env())
+        command, env = isolation.isolated_command(inner), isolation.isolated_env()
+        with tempfile.TemporaryDirectory(prefix='snn_nav-') as folder:
+            if args.foxglove is not None and command != inner:
+                env[FOXGLOVE_RELAY] = relay_foxglove_out(args.foxglove, folder)
+            return run_forwarding_signals(command, env)
+    if args.foxglove is not None and FOXGLOVE_RELAY in os.environ:
+        unix_path, port = os.environ[FOXGLOVE_RELAY].rsplit(' ', 1)
+        port_relay.relay_in(unix_path, int(port))
+        args.foxglove = f'{DEFAULT_HOST}:{port}'       # the viewer, in the namespace
     commands = build_commands(args)
     cpus = cpu_sets(commands, controller, args.controller_cpu)
     if prepare is not None:

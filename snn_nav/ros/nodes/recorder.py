@@ -66,6 +66,18 @@ def subscription_qos(publisher_qos, depth):
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
 
 
+def new_topics(node, known, wanted):
+    """(topic, type name, publishers' endpoint infos) of each topic of the graph that is
+    not in `known`, is `wanted(topic)` and has a publisher (a topic with subscribers
+    only has no QoS to match yet)."""
+    for topic, types in node.get_topic_names_and_types():
+        if topic in known or not wanted(topic):
+            continue
+        publishers = node.get_publishers_info_by_topic(topic)
+        if publishers:
+            yield topic, types[0], publishers
+
+
 class RecorderNode(Node):
     """Subscribes to topics as they appear and writes every message into a BagWriter."""
 
@@ -103,13 +115,7 @@ class RecorderNode(Node):
 
     def discover_topics(self):
         """Subscribe to each wanted topic that has publishers and is not recorded yet."""
-        for topic, types in self.get_topic_names_and_types():
-            if topic in self.recorded or not self.wanted(topic):
-                continue
-            publishers = self.get_publishers_info_by_topic(topic)
-            if not publishers:
-                continue        # only subscribers so far: the QoS to match is unknown
-            type_name = types[0]
+        for topic, type_name, publishers in new_topics(self, self.recorded, self.wanted):
             publisher_qos = [p.qos_profile for p in publishers]
             try:
                 kind = message_class(type_name)

@@ -1,0 +1,95 @@
+"""viewer_node: the running stack live in Foxglove (ws://127.0.0.1:8765 by default).
+
+Each topic of the graph is advertised to Foxglove as soon as a publisher offers it, and
+its messages are passed on unchanged (serialized, `raw=True`) to a Foxglove WebSocket
+server (`snn_nav.bags.foxglove_view`), with the schema and the message time a bag of
+the run would hold. Like foxglove_bridge, the node subscribes to a per-step topic
+only while a client watches it, so a viewer nobody looks at costs the loop next to
+nothing; the latched topics (for the clients to come) and /clock (the clients' time)
+are always followed. The view never holds the loop back: the subscriptions keep the
+last `queue_depth` messages (a node that falls behind drops its oldest), and each
+client has its own queue, whose oldest messages it alone loses.
+"""
+import sys
+from functools import partial
+
+from rclpy.qos import DurabilityPolicy
+
+from snn_nav.bags.foxglove_view import DEFAULT_HOST, DEFAULT_PORT, FoxgloveView, parse_address
+from snn_nav.bags.message_time import MessageClock
+from snn_nav.bags.schema import SchemaError, message_class, ros2msg_definition
+from snn_nav.ros.nodes.recorder import new_topics, subscription_qos
+from snn_nav.ros.nodes.runtime import BaseNode, Param, main as run_node
+from snn_nav.ros.scheduling import Role
+from snn_nav.wire.messages import CLOCK
+
+
+class ViewerNode(BaseNode):
+    """Serves every topic of the running stack to Foxglove, live."""
+    EXECUTABLE = 'viewer_node'
+    ROLE = Role.SIDE
+    PARAMETERS = (
+        Param('address', f'{DEFAULT_HOST}:{DEFAULT_PORT}', '[HOST:]PORT of the Foxglove '
+              'WebSocket server (no authentication: another host than 127.0.0.1 is warned of)'),
+        Param('exclude_topics', ['/rosout', '/parameter_events'], 'topics never served'),
+        Param('discovery_period_s', 0.1, 'seconds between looks at the graph for new topics'),
+        Param('queue_depth', 100, 'messages a subscription keeps while the node is busy '
+              '(older ones are dropped, never waited for)'),
+    )
+
+    def __init__(self):
+        super().__init__('viewer')
+        host, port = parse_address(self.params['address'])
+        try:
+            self.view = FoxgloveView(host, port, warn=self.get_logger().warning)
+        except OSError as error:
+            raise ValueError(error) from None
+        self.excluded = set(self.params['exclude_topics'])
+        self.clock = MessageClock()
+        self.topics = {}            # topic -> (type name, message class, publishers' QoS)
+        self.always = {CLOCK}       # followed with or without a client: latched, /clock
+        self.followed = {}          # topic -> subscription
+        self.get_logger().info(f'serving every topic to Foxglove at {self.view.url}')
+        self.create_timer(self.params['discovery_period_s'], self.follow_graph)
+        self.follow_graph()
+
+    def follow_graph(self):
+        """Advertise the new topics; subscribe to those wanted now, drop the others."""
+        for topic, type_name, publishers in new_topics(
+                self, self.topics, lambda topic: topic not in self.excluded):
+            qos = [p.qos_profile for p in publishers]
+            try:
+                kind = message_class(type_name)
+                definition = ros2msg_definition(type_name)
+            except SchemaError as error:
+                self.get_logger().warning(f'not serving {topic}: {error}')
+                self.excluded.add(topic)
+                continue
+            latched = all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in qos)
+            if latched:
+                self.always.add(topic)
+            self.view.add_topic(topic, type_name, definition, latched)
+            self.topics[topic] = (type_name, kind, qos)
+        wanted = (self.always | self.view.watched()) & set(self.topics)
+        for topic in wanted - set(self.followed):
+            type_name, kind, qos = self.topics[topic]
+            self.followed[topic] = self.create_subscription(
+                kind, topic, partial(self.on_message, topic, type_name),
+                subscription_qos(qos, self.params['queue_depth']), raw=True)
+        for topic in set(self.followed) - wanted:
+            self.destroy_subscription(self.followed.pop(topic))
+
+    def on_message(self, topic, type_name, data):
+        self.view.publish(topic, data, self.clock.time_ns(type_name, data))
+
+    def destroy_node(self):
+        self.view.close()
+        super().destroy_node()
+
+
+def main(argv=None):
+    return run_node(ViewerNode, argv)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
