@@ -25,13 +25,19 @@ stack no other process can see. Its end does not stop the stack; the stack's end
 stops it (first, as it would stop a node).
 --foxglove [HOST:]PORT adds viewer_node, which serves every topic live to Foxglove
 (viewer_commands: both launchers add what it returns to their stack); with --isolated
-its port is relayed out of the namespace (snn_nav.ros.port_relay), so an app on this
+its port is relayed out of the network namespace (snn_nav.ros.port_relay), so an app on this
 machine reaches it at the address asked for.
+--namespace NS puts every node, and so every topic and service of the stack, under /NS
+(`--ros-args -r __ns:=/NS`), and before any node starts, the launcher refuses a graph
+that another session or stack already uses there (snn_nav.ros.graph_check): two
+sessions in different namespaces, or domains, never cross.
 """
 import argparse
 import contextlib
 import ctypes
+import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -60,6 +66,8 @@ POLL_S = 0.05
 PR_SET_PDEATHSIG = 1        # linux/prctl.h
 PROG = 'launch'             # the launcher's name in its messages; run_stack sets it
 FOXGLOVE_RELAY = 'SNN_NAV_FOXGLOVE_RELAY'    # 'UNIX_PATH PORT', for the launcher inside
+GRAPH_CHECK_TIMEOUT_S = 30.0    # the look: at most twice graph_check's 10 s of discovery
+NAMESPACE = re.compile(r'(/[A-Za-z_][A-Za-z0-9_]*)*')
 
 
 def config_dir():
@@ -88,6 +96,61 @@ def node_command(name, params, extra_args=()):
     for key, value in params.items():
         argv += ['-p', f'{key}:={ros_value(value)}']
     return argv
+
+
+def namespace_argument(text):
+    """--namespace's value as a full namespace: 'a' and '/a/' are '/a'; '' and '/' the root ('')."""
+    namespace = '/' + text.strip('/') if text.strip('/') else ''
+    if not NAMESPACE.fullmatch(namespace) or '__' in namespace:
+        raise argparse.ArgumentTypeError(
+            f'{text!r} is not a ROS namespace (names of letters, digits and single '
+            'underscores, none starting with a digit, separated by /)')
+    return namespace
+
+
+def in_namespace(argv, namespace):
+    """A node's argv with its namespace remapped to `namespace` ('' : as it is)."""
+    if not namespace:
+        return list(argv)
+    at = argv.index('--ros-args') + 1
+    return [*argv[:at], '-r', f'__ns:={namespace}', *argv[at:]]
+
+
+def refuse_shared_graph(namespace, nodes, topics, expected=()):
+    """Exit 2 with one line if the graph of this domain and `namespace` is in use: a
+    node named like one of `nodes` (another session's), or any publisher or
+    subscription of `topics` (names as the nodes use them) that `expected` does not
+    name. expected: (topic, 'publisher' | 'subscription', what it is), e.g. a robot's
+    own ('scan', 'publisher', "the robot's laser"); those found are reported. A look
+    that fails is a warning: the nodes themselves then tell what is wrong."""
+    spec = {'namespace': namespace, 'nodes': sorted(nodes), 'topics': list(topics),
+            'expected': [list(item) for item in expected]}
+    look = subprocess.Popen([sys.executable, '-m', 'snn_nav.ros.graph_check', json.dumps(spec)],
+                            stdout=subprocess.PIPE, text=True, preexec_fn=_die_with_launcher)
+    try:
+        out, _ = look.communicate(timeout=GRAPH_CHECK_TIMEOUT_S)
+    except subprocess.TimeoutExpired:      # a hang as it left the graph: keep its verdict
+        look.kill()
+        out, _ = look.communicate()
+    except KeyboardInterrupt:              # Ctrl-C: it got the SIGINT too
+        look.wait()
+        raise SystemExit(130) from None
+    try:
+        verdict = json.loads(out.splitlines()[-1])
+    except (IndexError, ValueError):
+        print(f'{PROG}: could not look at the graph before starting (exit {look.returncode})',
+              file=sys.stderr, flush=True)
+        return
+    if verdict['expected']:
+        print(f'{PROG}: on the graph, as expected: {"; ".join(verdict["expected"])}',
+              file=sys.stderr, flush=True)
+    if verdict['foreign']:
+        domain = os.environ.get('ROS_DOMAIN_ID') or '0'
+        print(f'{PROG}: ROS_DOMAIN_ID {domain}, namespace {namespace or "/"} is in use '
+              f'({"; ".join(verdict["foreign"])}): another session or stack runs there; start '
+              'this one apart from it with --namespace NS, another ROS_DOMAIN_ID or --isolated',
+              file=sys.stderr, flush=True)
+        raise SystemExit(2)
 
 
 def stop(processes, names):
@@ -278,6 +341,9 @@ def add_stack_arguments(parser):
     parser.add_argument('--record', metavar='FILE.mcap', help='record every topic to a bag')
     parser.add_argument('--isolated', action='store_true',
                         help='run the stack in a fresh loopback-only network namespace')
+    parser.add_argument('--namespace', type=namespace_argument, default='', metavar='NS',
+                        help='run every node, topic and service under /NS (default: the '
+                        'root namespace)')
     parser.add_argument('--realtime-priority', type=int, default=0, metavar='PRIO',
                         help='run every node under SCHED_FIFO at PRIO (needs root or an '
                         'rtprio limit; 0, the default: normal scheduling)')
@@ -317,7 +383,7 @@ def viewer_commands(args):
 
 
 def relay_foxglove_out(address, folder):
-    """Listen on --foxglove's address here, for the viewer inside the namespace; the
+    """Listen on --foxglove's address here, for the viewer inside the network namespace; the
     FOXGLOVE_RELAY value that tells the launcher inside where the relay leads."""
     host, port = parse_address(address)
     if not is_loopback(host):
@@ -331,12 +397,15 @@ def relay_foxglove_out(address, folder):
     return f'{unix_path} {port}'
 
 
-def run_stack(prog, module, argv, args, build_commands, controller, prepare=None):
+def run_stack(prog, module, argv, args, build_commands, controller, prepare=None, topics=(),
+              expected=()):
     """Launcher `prog`'s main after parsing: with --isolated, run `module` again with `argv`
     inside a fresh loopback-only namespace; else build the node commands
-    (build_commands(args): {name: argv}), pin `controller` where asked, call
-    prepare() (what the launcher does to its output before any node starts; every
-    refusal comes before it) and supervise the stack. The exit code."""
+    (build_commands(args): {name: argv}, put in --namespace), pin `controller` where
+    asked, refuse a graph in use (refuse_shared_graph: the nodes' `topics`, and the
+    `expected` endpoints of others), call prepare() (what the launcher does to its
+    output before any node starts; every refusal comes before it) and supervise the
+    stack. The exit code."""
     global PROG
     PROG = prog
     if args.isolated and os.environ.get(isolation.INSIDE_MARK) != '1':
@@ -350,8 +419,10 @@ def run_stack(prog, module, argv, args, build_commands, controller, prepare=None
         unix_path, port = os.environ[FOXGLOVE_RELAY].rsplit(' ', 1)
         port_relay.relay_in(unix_path, int(port))
         args.foxglove = f'{DEFAULT_HOST}:{port}'       # the viewer, in the namespace
-    commands = build_commands(args)
+    commands = {name: in_namespace(command, args.namespace)
+                for name, command in build_commands(args).items()}
     cpus = cpu_sets(commands, controller, args.controller_cpu)
+    refuse_shared_graph(args.namespace, commands, topics, expected)
     if prepare is not None:
         prepare()
     with realtime_scheduling(args.realtime_priority):

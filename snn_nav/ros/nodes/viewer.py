@@ -1,6 +1,7 @@
 """viewer_node: the running stack live in Foxglove (ws://127.0.0.1:8765 by default).
 
-Each topic of the graph is advertised to Foxglove as soon as a publisher offers it, and
+Each topic of its namespace (the session's, as for the recorder) is advertised to
+Foxglove as soon as a publisher offers it, and
 its messages are passed on unchanged (serialized, `raw=True`) to a Foxglove WebSocket
 server (`snn_nav.bags.foxglove_view`), with the schema and the message time a bag of
 the run would hold. Like foxglove_bridge, the node subscribes to a per-step topic
@@ -21,7 +22,7 @@ from snn_nav.bags.schema import SchemaError, message_class, ros2msg_definition
 from snn_nav.ros.nodes.recorder import new_topics, subscription_qos
 from snn_nav.ros.nodes.runtime import BaseNode, Param, main as run_node
 from snn_nav.ros.scheduling import Role
-from snn_nav.wire.messages import CLOCK
+from snn_nav.wire.messages import CLOCK, full_name
 
 
 class ViewerNode(BaseNode):
@@ -31,7 +32,8 @@ class ViewerNode(BaseNode):
     PARAMETERS = (
         Param('address', f'{DEFAULT_HOST}:{DEFAULT_PORT}', '[HOST:]PORT of the Foxglove '
               'WebSocket server (no authentication: another host than 127.0.0.1 is warned of)'),
-        Param('exclude_topics', ['/rosout', '/parameter_events'], 'topics never served'),
+        Param('exclude_topics', ['/rosout', '/parameter_events'], 'topics never served (the '
+              'others of the node\'s namespace are)'),
         Param('discovery_period_s', 0.1, 'seconds between looks at the graph for new topics'),
         Param('queue_depth', 100, 'messages a subscription keeps while the node is busy '
               '(older ones are dropped, never waited for)'),
@@ -45,9 +47,11 @@ class ViewerNode(BaseNode):
         except OSError as error:
             raise ValueError(error) from None
         self.excluded = set(self.params['exclude_topics'])
+        self.under = self.get_namespace().rstrip('/') + '/'     # its session's topics
         self.clock = MessageClock()
         self.topics = {}            # topic -> (type name, message class, publishers' QoS)
-        self.always = {CLOCK}       # followed with or without a client: latched, /clock
+        # followed with or without a client: the latched topics and /clock
+        self.always = {full_name(self.get_namespace(), CLOCK)}
         self.followed = {}          # topic -> subscription
         self.get_logger().info(f'serving every topic to Foxglove at {self.view.url}')
         self.create_timer(self.params['discovery_period_s'], self.follow_graph)
@@ -56,7 +60,8 @@ class ViewerNode(BaseNode):
     def follow_graph(self):
         """Advertise the new topics; subscribe to those wanted now, drop the others."""
         for topic, type_name, publishers in new_topics(
-                self, self.topics, lambda topic: topic not in self.excluded):
+                self, self.topics,
+                lambda topic: topic not in self.excluded and topic.startswith(self.under)):
             qos = [p.qos_profile for p in publishers]
             try:
                 kind = message_class(type_name)
