@@ -231,27 +231,41 @@ def test_snn_controller_takes_a_lidar_scan_and_answers_each_stamp_once(ros_domai
         stop_cleanly([controller])
 
 
+def watched_controller(probe, spawn, python):
+    """(the probe's latched /reward writer, an snn_controller process) with the probe
+    collecting /cmd_vel: the controller acts once a step comes."""
+    probe.collect(Twist, m.CMD_VEL, STREAM_QOS)
+    rewards = probe.node.create_publisher(Float64MultiArray, m.REWARD, REWARD_WRITER_QOS)
+    rewards.publish(m.reward_cdr([0.0] * 12))
+    controller = spawn(node(python, 'snn_nav.ros.nodes.controller'),
+                       stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    return rewards, controller
+
+
+def stopped_cleanly(process):
+    """The stderr of a process that was still up and exits 0 on Ctrl-C, no traceback."""
+    assert process.poll() is None, 'the node died'
+    process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=15)
+    assert process.returncode == 0, stderr
+    assert 'Traceback' not in stderr and '[FATAL]' not in stderr, stderr
+    return stderr
+
+
 def test_unreadable_messages_are_skipped_with_a_warning_and_the_node_stays_up(
         ros_domain, spawn, python):
     """A NaN target distance (REP 117: no measurement) and a truncated message are
     skipped, named in a warning; the good copies that follow complete the step."""
     with Probe(ros_domain) as probe:
-        probe.collect(Twist, m.CMD_VEL, STREAM_QOS)
-        rewards = probe.node.create_publisher(Float64MultiArray, m.REWARD,
-                                              REWARD_WRITER_QOS)
-        rewards.publish(m.reward_cdr([0.0] * 12))
-        controller = spawn(node(python, 'snn_nav.ros.nodes.controller'),
-                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        _, controller = watched_controller(probe, spawn, python)
         _, _, angle = m.observation_cdr(Observation([3.0] * 5, *LIDAR_TARGET), LIDAR_STAMP_NS)
         publish_lidar_step(probe, first_copy={
             m.TARGET_DISTANCE: m.distance_cdr(math.nan, LIDAR_STAMP_NS),
             m.TARGET_ANGLE: angle[:30]})
         probe.spin_until(lambda: probe.received[m.CMD_VEL], 30, 'a command')
         probe.spin_for(1.0)
-        assert len(probe.received[m.CMD_VEL]) == 1 and controller.poll() is None
-        controller.send_signal(signal.SIGINT)
-        _, stderr = controller.communicate(timeout=15)
-        assert controller.returncode == 0, stderr
+        assert len(probe.received[m.CMD_VEL]) == 1
+        stderr = stopped_cleanly(controller)
         assert 'skipped a message: sensor_msgs/Range on /target/distance: range is nan' in stderr
         assert 'Vector3Stamped on /target/angle: truncated' in stderr
 
@@ -261,12 +275,7 @@ def test_a_malformed_reward_is_skipped_naming_it_and_the_controller_goes_on(
     """A /reward of the wrong length, with foreign labels or with a NaN is skipped with a
     warning: it is never paired with a step, and the controller does not die of it."""
     with Probe(ros_domain) as probe:
-        probe.collect(Twist, m.CMD_VEL, STREAM_QOS)
-        rewards = probe.node.create_publisher(Float64MultiArray, m.REWARD,
-                                              REWARD_WRITER_QOS)
-        rewards.publish(m.reward_cdr([0.0] * 12))
-        controller = spawn(node(python, 'snn_nav.ros.nodes.controller'),
-                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        rewards, controller = watched_controller(probe, spawn, python)
         assert len(send_lidar_step(probe)) == 1            # acted; its reward is awaited
         short = Float64MultiArray(data=[0.0] * 3)
         foreign = m.labelled_array_cdr([0.0] * 12, [f'g{k}' for k in range(12)],
@@ -277,11 +286,7 @@ def test_a_malformed_reward_is_skipped_naming_it_and_the_controller_goes_on(
             probe.spin_for(0.3)
         rewards.publish(m.reward_cdr([0.0] * 12))              # the step's own reward
         probe.spin_for(1.0)
-        assert controller.poll() is None
-        controller.send_signal(signal.SIGINT)
-        _, stderr = controller.communicate(timeout=15)
-        assert controller.returncode == 0, stderr
-        assert 'Traceback' not in stderr and '[FATAL]' not in stderr, stderr
+        stderr = stopped_cleanly(controller)
         assert 'skipped a message: std_msgs/Float64MultiArray on /reward' in stderr
 
 
