@@ -30,21 +30,47 @@ def _add_scenario(sub):
     scenario = sub.add_parser('scenario', help='inspect scenarios')
     scenario_sub = scenario.add_subparsers(dest='scenario_command', metavar='ACTION', required=True)
     show = scenario_sub.add_parser('show', help='draw a scenario (and optionally a run) to PNG')
-    show.add_argument('scenario', help='scenario number (1), name (scenario1) or YAML path')
+    show.add_argument('scenario', help='scenario number (1), name (scenario1), generated room '
+                      '(generated7) or YAML path')
     show.add_argument('--out', required=True, help='PNG file to write')
     show.add_argument('--run', help='a result.json whose trajectories to draw over the map')
     show.set_defaults(handler=_handler('snn_nav.experiments.plots:cli_scenario_show'))
+    generate = scenario_sub.add_parser(
+        'generate', help='write a random room with a path to the target (scenario generatedK)')
+    generate.add_argument('--seed', type=int, required=True,
+                          help='room seed (>= 0); with the defaults, the room generatedSEED')
+    generate.add_argument('--out', required=True, help='scenario YAML file to write')
+    generate.add_argument('--width-px', type=int, default=800)
+    generate.add_argument('--height-px', type=int, default=600)
+    generate.add_argument('--obstacles', type=int, default=5, help='obstacle count')
+    generate.add_argument('--start-circles', type=int, default=2, help='start circle count')
+    generate.set_defaults(handler=_handler('sim_node.rooms:cli_generate'))
 
 
 def add_session_arguments(parser, out_default):
     """The arguments of one session, the same in `snn-nav run` and the ROS launcher."""
     parser.add_argument('--method', choices=METHODS, required=True)
-    parser.add_argument('--scenario', required=True, help='1, 2, 3, a name or a YAML path')
+    parser.add_argument('--scenario', required=True, nargs='+',
+                        help='1, 2, 3, a name, a generated room (generated7) or a YAML path; '
+                             'several: one agent learns in each in turn and is tested in each')
     parser.add_argument('--seed', type=int, default=0)
-    parser.add_argument('--learn', type=int, help='learning trials (default: the paper\'s count)')
-    parser.add_argument('--test', type=int, help='testing trials (default: the paper\'s count)')
+    parser.add_argument('--learn', type=int,
+                        help='learning trials per room (default: the paper\'s count)')
+    parser.add_argument('--test', type=int,
+                        help='testing trials per room (default: the paper\'s count)')
     parser.add_argument('--config', help='YAML overriding the preset\'s open parameters')
+    parser.add_argument('--agent', metavar='FILE.npz',
+                        help='start from this agent (an agent.npz of --method\'s config): '
+                             'it learns on; with --learn 0 it is only tested')
     parser.add_argument('--out', default=out_default, help='output folder (result.json, ...)')
+
+
+def add_sensor_arguments(parser):
+    """The world's sensor, the same in `snn-nav run` and `reproduce`."""
+    parser.add_argument('--sensor', choices=('rays', 'scan'), default='rays',
+                        help='rays: the paper\'s five ultrasonic rays; scan: a full-turn scan of '
+                        '--beams beams reduced to the five sectors, as the robot bridge does')
+    parser.add_argument('--beams', type=_positive_int, default=360, help='beams of the scan')
 
 
 def _add_run(sub):
@@ -52,6 +78,7 @@ def _add_run(sub):
     add_session_arguments(run, 'runs/latest')
     run.add_argument('--no-figures', action='store_true',
                      help='write result.json, agent.npz and probe.json only')
+    add_sensor_arguments(run)
     run.set_defaults(handler=_handler('snn_nav.experiments.session:cli_run'))
 
 
@@ -80,7 +107,26 @@ def _add_reproduce(sub):
                      help='run an ablation instead (goal_seeking: S4, S4 with each '
                           'departure of S4x alone, S4x with each undone, S4x)')
     rep.add_argument('--scheduler', help='Dask scheduler address (default: local process pool)')
-    rep.set_defaults(handler=_handler('snn_nav.experiments.reproduce:cli_reproduce'))
+    add_sensor_arguments(rep)
+    rep.add_argument('--fresh', action='store_true',
+                     help='run every session again, ignoring those kept in OUT/sessions')
+    rep.add_argument('--transfer', action='store_true',
+                     help='the transfer table instead: agents trained in --train-rooms, '
+                          'tested with learning off in --test-rooms (--scenarios unused)')
+    rep.add_argument('--train-rooms', nargs='+', default=['1,2,3', '1', '2', '3'],
+                     metavar='ROOMS', help='--transfer: the train sets, each rooms joined '
+                     'by commas (default: 1,2,3 1 2 3)')
+    rep.add_argument('--test-rooms', nargs='+', default=['1', '2', '3', '4', 'generated:0-19'],
+                     metavar='ROOM', help='--transfer: the test columns, each a scenario or '
+                     'generated:A-B, generated rooms A..B in one column (default: 1 2 3 4 '
+                     'generated:0-19)')
+    rep.set_defaults(handler=_reproduce)
+
+
+def _reproduce(args):
+    """The comparison or its ablations (reproduce), or the transfer table (transfer)."""
+    module = 'transfer:cli_transfer' if args.transfer else 'reproduce:cli_reproduce'
+    return _handler(f'snn_nav.experiments.{module}')(args)
 
 
 def _add_tune(sub):
@@ -177,6 +223,18 @@ def _add_replay(sub):
     replay.set_defaults(handler=_handler('snn_nav.ros.nodes.player:cli_replay'))
 
 
+def _add_view(sub):
+    view = sub.add_parser('view', help='serve an MCAP bag to Foxglove, paced as it was recorded')
+    view.add_argument('bag', help='an MCAP bag (recorder_node, run_experiment.py --record)')
+    view.add_argument('--rate', type=float, default=1.0,
+                      help='speed factor of the recorded timeline (2: twice as fast)')
+    view.add_argument('--port', type=int, default=8765, help='WebSocket port (0: any free one)')
+    view.add_argument('--host', default='127.0.0.1', help='address to bind (the protocol has '
+                      'no authentication: anything but 127.0.0.1 is warned of)')
+    view.add_argument('--loop', action='store_true', help='play again and again (Ctrl-C ends)')
+    view.set_defaults(handler=_handler('snn_nav.bags.view:cli_view'))
+
+
 def build_parser():
     parser = argparse.ArgumentParser(
         prog='snn-nav',
@@ -184,7 +242,7 @@ def build_parser():
     parser.add_argument('--version', action='version', version=f'snn-nav {__version__}')
     sub = parser.add_subparsers(dest='command', metavar='COMMAND')
     for add in (_add_scenario, _add_run, _add_probe, _add_reproduce, _add_tune, _add_bench,
-                _add_analyze, _add_recover, _add_replay, _add_topic):
+                _add_analyze, _add_recover, _add_replay, _add_topic, _add_view):
         add(sub)
     return parser
 

@@ -19,6 +19,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist, Vector3Stamped
 from hypothesis import given, settings, strategies as st
 from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import LaserScan, Range
 from std_msgs.msg import Float64MultiArray, String, UInt32
 
@@ -28,9 +29,10 @@ from snn_nav.experiments.session import Session
 from snn_nav.ros.nodes.conductor import ConductorNode
 from snn_nav.ros.nodes.controller import SNNControllerNode
 from snn_nav.ros.nodes.qlearning import QLearningNode
-from snn_nav.ros.nodes.qos import STREAM_QOS
+from snn_nav.ros.nodes.qos import LATCHED_QOS, STREAM_QOS
 from snn_nav.ros.nodes.recorder import RecorderNode
 from snn_nav.ros.nodes.reward import RewardNode
+from snn_nav.ros.nodes.viewer import ViewerNode
 from snn_nav.wire import messages as m
 from snn_nav.wire.lockstep import MAX_LEAD_NS, MAX_PENDING, StepAssembler
 
@@ -49,22 +51,30 @@ PARAMETER_SERVICES = ('describe_parameters', 'get_parameter_types', 'get_paramet
                       'set_parameters_atomically')
 
 
+# Topics by the full names a node in the root namespace subscribes.
+ULTRASONIC, TARGET_DISTANCE, TARGET_ANGLE, TRIAL_OUTCOME, ODOM, REWARD, CMD_VEL, \
+    RESET_SERVICE, TRIAL_STATE, CLOCK = map(m.topic_text, (
+        m.ULTRASONIC, m.TARGET_DISTANCE, m.TARGET_ANGLE, m.TRIAL_OUTCOME, m.ODOM, m.REWARD,
+        m.CMD_VEL, m.RESET_SERVICE, m.TRIAL_STATE, m.CLOCK))
+
+
 def step_messages(stamp_ns, outcome='running', trial=1, step=0):
     """{topic: serialized message} of one real step."""
     scan, distance, angle = m.observation_cdr(Observation([2.0, 3.0, 1.5, 3.0, 2.5], 4.0, 0.3),
                                               stamp_ns)
-    return {m.ULTRASONIC: scan, m.TARGET_DISTANCE: distance, m.TARGET_ANGLE: angle,
-            m.TRIAL_OUTCOME: m.trial_event_cdr(m.TrialEvent(trial, step, outcome), stamp_ns),
-            m.ODOM: m.odom_cdr((100.0, 200.0, 0.5), 10.0, 0.15, 1.0, stamp_ns)}
+    return {ULTRASONIC: scan, TARGET_DISTANCE: distance, TARGET_ANGLE: angle,
+            TRIAL_OUTCOME: m.trial_event_cdr(m.TrialEvent(trial, step, outcome), stamp_ns),
+            ODOM: m.odom_cdr((100.0, 200.0, 0.5), 10.0, 0.15, 1.0, stamp_ns)}
 
 
 # Real messages of every topic a node reads, to damage (stamped ones at STAMP_NS, the
 # step delivered before the fuzz, so a damaged copy that still reads is a late copy).
 # A topic without one is fuzzed with well-formed messages of its type, damaged.
-EXAMPLES = {**step_messages(STAMP_NS), m.REWARD: m.reward_cdr(np.linspace(-1.0, 1.0, 12)),
-            m.CMD_VEL: m.twist_cdr(12.5, 0.15, 1.0),
+EXAMPLES = {**step_messages(STAMP_NS), REWARD: m.reward_cdr(np.linspace(-1.0, 1.0, 12)),
+            CMD_VEL: m.twist_cdr(12.5, 0.15, 1.0),
             TRIALS_ENDED: bytes([0, 1, 0, 0, 1, 0, 0, 0]),          # UInt32 1
-            TOPICS_WITH_MESSAGES: m.text_cdr('/odom\n/reward')}
+            TOPICS_WITH_MESSAGES: m.text_cdr('/odom\n/reward'), CLOCK: m.clock_cdr(STAMP_NS),
+            TRIAL_STATE: m.trial_state_cdr('learning', 1, 3)}
 
 
 class Fuzzed(NamedTuple):
@@ -97,38 +107,38 @@ def nothing(node, feed):
     """A `before` for a node that needs nothing first."""
 
 
-STEP_TOPICS = frozenset(part.topic for part in m.STEP_PARTS)
-RECORD_TOPICS = frozenset(part.topic for part in m.TRIAL_RECORD_PARTS)
+STEP_TOPICS = frozenset(m.topic_text(part.topic) for part in m.STEP_PARTS)
+RECORD_TOPICS = frozenset(m.topic_text(part.topic) for part in m.TRIAL_RECORD_PARTS)
 
 
 def sim_works(node, feed, seen):
     index = node.step_index                  # a step always awaits (lockstep, not paused)
-    feed(m.CMD_VEL, m.twist_cdr(5.0, 0.15, 1.0))
+    feed(CMD_VEL, m.twist_cdr(5.0, 0.15, 1.0))
     assert node.step_index == index + 1
 
 
 def controller_before(node, feed):
-    feed(m.REWARD, EXAMPLES[m.REWARD])                  # the reward node is up
+    feed(REWARD, EXAMPLES[REWARD])                  # the reward node is up
     feeds_step(STEP_TOPICS)(node, feed)
 
 
 def controller_works(node, feed, seen):
-    answered = len(seen(m.CMD_VEL))
-    feed(m.REWARD, EXAMPLES[m.REWARD])                  # the reward of STAMP_NS's step
+    answered = len(seen(CMD_VEL))
+    feed(REWARD, EXAMPLES[REWARD])                  # the reward of STAMP_NS's step
     feed_step(feed, STEP_TOPICS, NEXT_NS, step=1)
-    assert len(seen(m.CMD_VEL)) >= answered + 1
+    assert len(seen(CMD_VEL)) >= answered + 1
 
 
 def agent_works(node, feed, seen):
-    answered = len(seen(m.CMD_VEL))
+    answered = len(seen(CMD_VEL))
     feed_step(feed, STEP_TOPICS, NEXT_NS, step=1)
-    assert len(seen(m.CMD_VEL)) == answered + 1
+    assert len(seen(CMD_VEL)) == answered + 1
 
 
 def reward_works(node, feed, seen):
-    rewards = len(seen(m.REWARD))
+    rewards = len(seen(REWARD))
     feed_step(feed, STEP_TOPICS, NEXT_NS, step=1)
-    assert len(seen(m.REWARD)) == rewards + 1
+    assert len(seen(REWARD)) == rewards + 1
 
 
 def conductor_works(node, feed, seen):
@@ -140,27 +150,38 @@ def recorder_before(node, feed):
     node.discover_topics()
 
 
+def viewer_before(node, feed):
+    node.follow_graph()
+
+
+def viewer_works(node, feed, seen):
+    state = m.trial_state_cdr('testing', 2, 3)
+    feed(TRIAL_STATE, state)
+    assert node.view.latched[TRIAL_STATE][0] == state          # served to clients to come
+
+
 def recorder_works(node, feed, seen):
     count = node.writer.message_count
-    feed(m.ODOM, step_messages(NEXT_NS)[m.ODOM])
+    feed(ODOM, step_messages(NEXT_NS)[ODOM])
     assert node.writer.message_count == count + 1
 
 
 # Node class -> how it is fuzzed. A new node (the robot bridge) is one more entry.
 NODES = {
-    SimNode: Fuzzed(frozenset({m.CMD_VEL, m.RESET_SERVICE}), nothing, sim_works),
-    SNNControllerNode: Fuzzed(STEP_TOPICS | {m.REWARD}, controller_before, controller_works),
+    SimNode: Fuzzed(frozenset({CMD_VEL, RESET_SERVICE}), nothing, sim_works),
+    SNNControllerNode: Fuzzed(STEP_TOPICS | {REWARD}, controller_before, controller_works),
     QLearningNode: Fuzzed(STEP_TOPICS, feeds_step(STEP_TOPICS), agent_works),
     RewardNode: Fuzzed(STEP_TOPICS, feeds_step(STEP_TOPICS), reward_works),
     ConductorNode: Fuzzed(RECORD_TOPICS | {TRIALS_ENDED, TOPICS_WITH_MESSAGES},
                           feeds_step(RECORD_TOPICS), conductor_works, ('recorder:=recorder',)),
-    RecorderNode: Fuzzed(STEP_TOPICS | RECORD_TOPICS | {m.REWARD, m.CMD_VEL}, recorder_before,
-                         recorder_works),
+    RecorderNode: Fuzzed(STEP_TOPICS | RECORD_TOPICS | {REWARD, CMD_VEL, CLOCK, TRIAL_STATE},
+                         recorder_before, recorder_works),
+    ViewerNode: Fuzzed(frozenset({CLOCK, TRIAL_STATE}), viewer_before, viewer_works),
 }
 # What the recorder is offered to record (it subscribes to what has publishers).
-OFFERED = {m.ULTRASONIC: LaserScan, m.TARGET_DISTANCE: Range, m.TARGET_ANGLE: Vector3Stamped,
-           m.TRIAL_OUTCOME: DiagnosticArray, m.ODOM: Odometry, m.REWARD: Float64MultiArray,
-           m.CMD_VEL: Twist}
+OFFERED = {ULTRASONIC: LaserScan, TARGET_DISTANCE: Range, TARGET_ANGLE: Vector3Stamped,
+           TRIAL_OUTCOME: DiagnosticArray, ODOM: Odometry, REWARD: Float64MultiArray,
+           CMD_VEL: Twist, CLOCK: Clock}
 
 
 class NodeUnderFuzz:
@@ -175,8 +196,9 @@ class NodeUnderFuzz:
         self.watcher = rclpy.create_node('fuzz_watcher')
         self.offers = [self.watcher.create_publisher(kind, topic, STREAM_QOS)
                        for topic, kind in OFFERED.items()]
+        self.offers.append(self.watcher.create_publisher(String, TRIAL_STATE, LATCHED_QOS))
         self.published = {}
-        for topic, kind in ((m.CMD_VEL, Twist), (m.REWARD, Float64MultiArray)):
+        for topic, kind in ((CMD_VEL, Twist), (REWARD, Float64MultiArray)):
             self.published[topic] = []
             self.watcher.create_subscription(kind, topic, self.published[topic].append,
                                              STREAM_QOS, raw=True)
@@ -195,7 +217,7 @@ class NodeUnderFuzz:
             inputs[sub.topic_name] = (strategy, sub.callback)
         for service in self.node.services:
             if not service.srv_name.endswith(PARAMETER_SERVICES):
-                inputs[service.srv_name] = (
+                inputs[m.topic_text(service.srv_name)] = (      # as it was given
                     any_message(service.srv_type.Request),
                     lambda request, service=service: service.callback(
                         request, service.srv_type.Response()))
@@ -219,8 +241,8 @@ class NodeUnderFuzz:
         rclpy.try_shutdown()
 
 
-WARNING = re.compile(r'\[WARN\] \[(\d+\.\d+)\] \[\w+\]: (?:skipped a message|logged at the '
-                     r'latest stamp): (.*)')
+WARNING = re.compile(r'\[WARN\] \[(\d+\.\d+)\] \[\w+\]: (?:skipped a message|(?:logged|served) '
+                     r'at the latest stamp): (.*)')
 
 
 @pytest.mark.parametrize('node_class', list(NODES), ids=[c.__name__ for c in NODES])
@@ -257,17 +279,17 @@ def test_no_message_kills_a_node_and_its_work_goes_on(node_class, ros_domain, tm
 
 
 # --- the wire readers -----------------------------------------------------------------
-READERS = [(m.scan_sectors_from_cdr, LaserScan, m.ULTRASONIC),
-           (m.distance_from_cdr, Range, m.TARGET_DISTANCE),
-           (m.bearing_from_cdr, Vector3Stamped, m.TARGET_ANGLE),
-           (m.trial_event_from_cdr, DiagnosticArray, m.TRIAL_OUTCOME),
-           (m.odometry_from_cdr, Odometry, m.ODOM),
-           (m.rewards_from_cdr, Float64MultiArray, m.REWARD),
-           (m.angular_z_from_cdr, Twist, m.CMD_VEL),
+READERS = [(m.scan_sectors_from_cdr, LaserScan, ULTRASONIC),
+           (m.distance_from_cdr, Range, TARGET_DISTANCE),
+           (m.bearing_from_cdr, Vector3Stamped, TARGET_ANGLE),
+           (m.trial_event_from_cdr, DiagnosticArray, TRIAL_OUTCOME),
+           (m.odometry_from_cdr, Odometry, ODOM),
+           (m.rewards_from_cdr, Float64MultiArray, REWARD),
+           (m.angular_z_from_cdr, Twist, CMD_VEL),
            (lambda data: m.count_from_cdr(data, TRIALS_ENDED), UInt32, TRIALS_ENDED),
            (lambda data: m.text_from_cdr(data, TOPICS_WITH_MESSAGES), String,
             TOPICS_WITH_MESSAGES),
-           (m.trial_state_from_cdr, String, m.TRIAL_STATE)]
+           (m.trial_state_from_cdr, String, TRIAL_STATE)]
 
 
 @pytest.mark.parametrize('read,kind,topic', READERS, ids=[r[2] for r in READERS])
@@ -339,7 +361,7 @@ def test_a_session_beside_a_garbage_publisher_gives_the_trials_it_gives_alone(
     session = Session('S4', '1', 3)
     session.world.step_limit = 25
     assert json.loads((out / 'result.json').read_text()) == session.run(2, 1, progress=False)
-    for topic in (m.CMD_VEL, m.REWARD, m.ULTRASONIC, m.ODOM, TRIALS_ENDED,
+    for topic in (CMD_VEL, REWARD, ULTRASONIC, ODOM, TRIALS_ENDED,
                   TOPICS_WITH_MESSAGES):
         assert re.search(rf'skipped a message: .*{topic}', log), (topic, log)
     assert 'garbage publisher: published' in log, log

@@ -24,7 +24,7 @@ from snn_nav.snn.rewards import GROUP_NAMES
 from snn_nav.wire import messages as m
 from snn_nav.wire.cdr import CdrReader
 from snn_nav.wire.lockstep import RewardPipeline, StepAssembler
-from snn_nav.wire.scan_sectors import reduce_scan
+from sim_node.scan_sectors import reduce_scan
 
 ranges_m = st.lists(st.floats(0.0, 3.0, width=32), min_size=5, max_size=5)
 
@@ -367,8 +367,9 @@ def node_classes():
     from snn_nav.ros.nodes.controller import SNNControllerNode
     from snn_nav.ros.nodes.qlearning import QLearningNode
     from snn_nav.ros.nodes.reward import RewardNode
+    from snn_nav.ros.nodes.viewer import ViewerNode
     return {'sim': SimNode, 'snn_controller': SNNControllerNode, 'qlearning': QLearningNode,
-            'reward': RewardNode, 'conductor': ConductorNode}
+            'reward': RewardNode, 'conductor': ConductorNode, 'viewer': ViewerNode}
 
 
 @pytest.mark.parametrize('name', sorted(node_classes()))

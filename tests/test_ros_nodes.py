@@ -74,7 +74,7 @@ def test_late_joining_controller_runs_and_the_graph_is_as_documented(ros_domain,
                          'a second trial (auto_reset after a 5-step limit)')
         def documented():       # the graph is learnt by discovery: it may still lag
             types = dict(probe.node.get_topic_names_and_types())
-            return {topic: types.get(topic) for topic in EXPECTED_TYPES}
+            return {topic: types.get(m.full_name('', topic)) for topic in EXPECTED_TYPES}
         try:
             probe.spin_until(lambda: documented() == {topic: [kind] for topic, kind
                                                       in EXPECTED_TYPES.items()},
@@ -141,12 +141,35 @@ def test_a_malformed_command_is_ignored_naming_it_and_the_next_one_steps(ros_dom
 @pytest.mark.parametrize('param,problem', [
     ('mode:=sideways', 'parameter mode must be one of'),
     ('thread_scheduling:=batch', "parameter thread_scheduling must be one of ('inherit', "
-                                 "'loop_roles'), got 'batch'")])
+                                 "'loop_roles'), got 'batch'"),
+    ('sensor:=lidar', "sensor must be one of rays, scan, got 'lidar'")])
 def test_bad_parameter_is_named_and_exits_non_zero(python, param, problem):
     result = subprocess.run(node(python, 'sim_node.node', param),
                             capture_output=True, text=True, timeout=60)
     assert result.returncode == 2
     assert problem in result.stderr
+
+
+def test_the_sim_serves_a_generated_room_sensed_through_a_scan(ros_domain, spawn, python):
+    """/scenario/map holds the room's YAML; /ultrasonic the scan reduced to five sectors,
+    as the World of the same room, seed and sensor gives them."""
+    from sim_node.rooms import room_yaml
+    from sim_node.scenario import load_scenario
+    from sim_node.world import World
+    from snn_nav.seeds import stream
+    with Probe(ros_domain) as probe:
+        probe.collect(String, m.SCENARIO_MAP, LATCHED_QOS)
+        probe.collect(LaserScan, m.ULTRASONIC, STREAM_QOS)
+        sim = spawn(node(python, 'sim_node.node', 'scenario:=generated3', 'sensor:=scan',
+                         'beams:=180', 'seed:=4'), stdout=subprocess.DEVNULL,
+                    stderr=subprocess.PIPE, text=True)
+        probe.spin_until(lambda: probe.received[m.SCENARIO_MAP]
+                         and probe.received[m.ULTRASONIC], 60, 'the map and the first step')
+        stop_cleanly([sim])
+    assert probe.received[m.SCENARIO_MAP][0].data == room_yaml(3)
+    world = World(load_scenario('generated3'), stream(4, 'world'), sensor='scan', n_beams=180)
+    sent = m.scan_sectors_from_cdr(serialize_message(probe.received[m.ULTRASONIC][0]))
+    assert sent.tobytes() == world.reset().ranges_m.tobytes()
 
 
 LIDAR_STAMP_NS = 1_000_000_000
@@ -208,27 +231,41 @@ def test_snn_controller_takes_a_lidar_scan_and_answers_each_stamp_once(ros_domai
         stop_cleanly([controller])
 
 
+def watched_controller(probe, spawn, python):
+    """(the probe's latched /reward writer, an snn_controller process) with the probe
+    collecting /cmd_vel: the controller acts once a step comes."""
+    probe.collect(Twist, m.CMD_VEL, STREAM_QOS)
+    rewards = probe.node.create_publisher(Float64MultiArray, m.REWARD, REWARD_WRITER_QOS)
+    rewards.publish(m.reward_cdr([0.0] * 12))
+    controller = spawn(node(python, 'snn_nav.ros.nodes.controller'),
+                       stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    return rewards, controller
+
+
+def stopped_cleanly(process):
+    """The stderr of a process that was still up and exits 0 on Ctrl-C, no traceback."""
+    assert process.poll() is None, 'the node died'
+    process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=15)
+    assert process.returncode == 0, stderr
+    assert 'Traceback' not in stderr and '[FATAL]' not in stderr, stderr
+    return stderr
+
+
 def test_unreadable_messages_are_skipped_with_a_warning_and_the_node_stays_up(
         ros_domain, spawn, python):
     """A NaN target distance (REP 117: no measurement) and a truncated message are
     skipped, named in a warning; the good copies that follow complete the step."""
     with Probe(ros_domain) as probe:
-        probe.collect(Twist, m.CMD_VEL, STREAM_QOS)
-        rewards = probe.node.create_publisher(Float64MultiArray, m.REWARD,
-                                              REWARD_WRITER_QOS)
-        rewards.publish(m.reward_cdr([0.0] * 12))
-        controller = spawn(node(python, 'snn_nav.ros.nodes.controller'),
-                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        _, controller = watched_controller(probe, spawn, python)
         _, _, angle = m.observation_cdr(Observation([3.0] * 5, *LIDAR_TARGET), LIDAR_STAMP_NS)
         publish_lidar_step(probe, first_copy={
             m.TARGET_DISTANCE: m.distance_cdr(math.nan, LIDAR_STAMP_NS),
             m.TARGET_ANGLE: angle[:30]})
         probe.spin_until(lambda: probe.received[m.CMD_VEL], 30, 'a command')
         probe.spin_for(1.0)
-        assert len(probe.received[m.CMD_VEL]) == 1 and controller.poll() is None
-        controller.send_signal(signal.SIGINT)
-        _, stderr = controller.communicate(timeout=15)
-        assert controller.returncode == 0, stderr
+        assert len(probe.received[m.CMD_VEL]) == 1
+        stderr = stopped_cleanly(controller)
         assert 'skipped a message: sensor_msgs/Range on /target/distance: range is nan' in stderr
         assert 'Vector3Stamped on /target/angle: truncated' in stderr
 
@@ -238,12 +275,7 @@ def test_a_malformed_reward_is_skipped_naming_it_and_the_controller_goes_on(
     """A /reward of the wrong length, with foreign labels or with a NaN is skipped with a
     warning: it is never paired with a step, and the controller does not die of it."""
     with Probe(ros_domain) as probe:
-        probe.collect(Twist, m.CMD_VEL, STREAM_QOS)
-        rewards = probe.node.create_publisher(Float64MultiArray, m.REWARD,
-                                              REWARD_WRITER_QOS)
-        rewards.publish(m.reward_cdr([0.0] * 12))
-        controller = spawn(node(python, 'snn_nav.ros.nodes.controller'),
-                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        rewards, controller = watched_controller(probe, spawn, python)
         assert len(send_lidar_step(probe)) == 1            # acted; its reward is awaited
         short = Float64MultiArray(data=[0.0] * 3)
         foreign = m.labelled_array_cdr([0.0] * 12, [f'g{k}' for k in range(12)],
@@ -254,11 +286,7 @@ def test_a_malformed_reward_is_skipped_naming_it_and_the_controller_goes_on(
             probe.spin_for(0.3)
         rewards.publish(m.reward_cdr([0.0] * 12))              # the step's own reward
         probe.spin_for(1.0)
-        assert controller.poll() is None
-        controller.send_signal(signal.SIGINT)
-        _, stderr = controller.communicate(timeout=15)
-        assert controller.returncode == 0, stderr
-        assert 'Traceback' not in stderr and '[FATAL]' not in stderr, stderr
+        stderr = stopped_cleanly(controller)
         assert 'skipped a message: std_msgs/Float64MultiArray on /reward' in stderr
 
 

@@ -5,7 +5,9 @@ summary gives, per method and scenario, the mean over seeds and its 95% t-interv
 beside the paper's single-seed number, and the spread over seeds. The paper's methods
 (faithful rows) and the extended presets (model.md section 10) are reported apart, the
 paper's ordering checked on each kind. Every trained agent is probed
-(`experiments.probe`): the table says which share of seeds learned each reflex.
+(`experiments.probe`): the table says which share of seeds learned each reflex. Each
+session is kept in OUT/sessions as it finishes (`session_store`), so a run stopped
+early resumes when the same command runs again.
 """
 import json
 import sys
@@ -15,8 +17,10 @@ from pathlib import Path
 import numpy as np
 
 from sim_node.scenario import load_scenario
+from sim_node.sensors import DEFAULT_SCAN_BEAMS, DEFAULT_SENSOR
 from snn_nav.experiments import stats, sweep
 from snn_nav.experiments.probe import PATTERNS, by_pattern, target_side_difference_deg
+from snn_nav.experiments.session_store import SessionStore
 from snn_nav.snn import config
 from snn_nav.snn.config import EXTENDED_METHODS
 
@@ -75,13 +79,20 @@ ABLATIONS = {
 SUMMARY_KEYS = ('sr_learning', 'sr_testing', 'nmv_learning', 'nmv_testing')
 
 
-def grid(methods, scenarios, seeds, ablation=None, n_learn=None, n_test=None):
-    """(variant label, spec) for every run: the methods, or an ablation's variants."""
+def sensing(sensor=DEFAULT_SENSOR, n_beams=DEFAULT_SCAN_BEAMS):
+    """The spec keys of a world sensor: none for the paper's rays (their sessions, and
+    the keys they are kept under, stay as they were)."""
+    return {} if sensor == DEFAULT_SENSOR else {'sensor': sensor, 'n_beams': n_beams}
+
+
+def grid(methods, scenarios, seeds, ablation=None, n_learn=None, n_test=None, sensor=None):
+    """(variant label, spec) for every run: the methods, or an ablation's variants.
+    sensor: sensing()'s keys, added to every spec."""
     variants = (ABLATIONS[ablation] if ablation
                 else [(method, method, None) for method in methods])
     return [(label, {'method': method, 'scenario': scenario, 'seed': seed,
                      'n_learn': n_learn, 'n_test': n_test, 'overrides': overrides,
-                     'progress': False, 'probe': True})
+                     'progress': False, 'probe': True, **(sensor or {})})
             for label, method, overrides in variants
             for scenario in scenarios for seed in seeds]
 
@@ -223,22 +234,28 @@ def _scenario_key(spec):
 
 
 def reproduce(methods, scenarios, seeds, out_dir, workers=2, scheduler=None, quick=False,
-              figures=False, ablation=None, command='snn-nav reproduce'):
-    """Run the grid, write results.json and table.md to out_dir, return the summary."""
+              figures=False, ablation=None, command='snn-nav reproduce', fresh=False,
+              sensor=None):
+    """Run the grid, write results.json and table.md to out_dir, return the summary.
+
+    Sessions kept in out_dir/sessions by an earlier call are reused, unless `fresh`.
+    """
     for scenario in scenarios:          # a bad name fails here, before any run starts
         load_scenario(str(scenario))
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     sizes = {'n_learn': QUICK['n_learn'], 'n_test': QUICK['n_test']} if quick else {}
     seeds = list(seeds)[:QUICK['seeds']] if quick else list(seeds)
-    runs = grid(methods, [_scenario_key(s) for s in scenarios], seeds, ablation, **sizes)
+    runs = grid(methods, [_scenario_key(s) for s in scenarios], seeds, ablation,
+                sensor=sensor, **sizes)
     specs = [spec for _, spec in runs]
     if figures:
         for spec in specs:
             spec['out_dir'] = str(out_dir / 'runs' / _run_name(spec))
             spec['figures'] = True
     start = time.perf_counter()
-    results = sweep.run_many(specs, workers=workers, scheduler=scheduler, progress=True)
+    results = sweep.run_many(specs, workers=workers, scheduler=scheduler, progress=True,
+                             store=SessionStore(out_dir / 'sessions'), fresh=fresh)
     wall_s = time.perf_counter() - start
     summary = summarise([label for label, _ in runs], results)
     per_seed = [dict({key: value for key, value in result.items() if key != 'trials'},
@@ -272,6 +289,12 @@ def _run_name(spec):
     return f'{spec["method"]}_scenario{scenario}_seed{spec["seed"]}'
 
 
+def sensor_arguments(args):
+    """The table's command line for a scan sensor (nothing for the rays)."""
+    return [] if args.sensor == DEFAULT_SENSOR else [f'--sensor {args.sensor}',
+                                                      f'--beams {args.beams}']
+
+
 def cli_reproduce(args):
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     command = ('snn-nav reproduce ' + ' '.join(
@@ -280,14 +303,21 @@ def cli_reproduce(args):
         + ([] if args.ablation else ['--methods ' + ' '.join(args.methods)])
         + ['--scenarios ' + ' '.join(args.scenarios), f'--out {args.out}']
         + (['--quick'] if args.quick else []) + (['--figures'] if args.figures else [])
-        + ([f'--ablation {args.ablation}'] if args.ablation else [])))
+        + ([f'--ablation {args.ablation}'] if args.ablation else [])
+        + sensor_arguments(args)))
     try:
         reproduce(args.methods, args.scenarios, seeds, args.out, workers=args.workers,
                   scheduler=args.scheduler, quick=args.quick, figures=args.figures,
-                  ablation=args.ablation, command=command)
+                  ablation=args.ablation, command=command, fresh=args.fresh,
+                  sensor=sensing(args.sensor, args.beams))
     except (sweep.SweepError, ValueError) as error:   # a bad scenario or worker count,
-        # an unreachable scheduler, or a run that failed
+        # an unreachable or lost scheduler, or a run that failed
         print(f'snn-nav reproduce: {error}', file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f'snn-nav reproduce: interrupted; the finished sessions are kept in '
+              f'{Path(args.out) / "sessions"}: resume with the same command'
+              + (' without --fresh' if args.fresh else ''), file=sys.stderr)
+        return 130
     print((Path(args.out) / 'table.md').read_text())
     return 0

@@ -29,24 +29,30 @@ from sim_node.observation import (PX_PER_M, TARGET_RANGE_PX, ULTRASONIC_BEARINGS
 from snn_nav.snn.rewards import GROUP_NAMES, OUTCOMES
 from snn_nav.wire.cdr import HEADER_BYTES, CdrReader, CdrWriter, leading_stamp_ns
 from snn_nav.wire.lockstep import StepAssembler
-from snn_nav.wire.scan_sectors import reduce_scan
+from sim_node.scan_sectors import reduce_scan
 
-ULTRASONIC = '/ultrasonic'
-TARGET_DISTANCE = '/target/distance'
-TARGET_ANGLE = '/target/angle'
-ODOM = '/odom'
-CLOCK = '/clock'
-TRIAL_OUTCOME = '/trial/outcome'
-TRIAL_STATE = '/trial/state'
-SCENARIO_MAP = '/scenario/map'
-SCENARIO_MARKERS = '/scenario/markers'
-TRIAL_PATH = '/trial/path'
-ROBOT_MARKERS = '/robot/markers'
-REWARD = '/reward'
-CMD_VEL = '/cmd_vel'
-MOTOR_RATES = '/snn/motor_rates'
-SPIKE_COUNTS = '/snn/spike_counts'
-RESET_SERVICE = '/sim/reset'
+# Relative names, as the nodes use them: a node resolves them in its namespace, so a
+# session launched with --namespace NS runs wholly under /NS (`--ros-args -r __ns:=/NS`),
+# and one in the root namespace has /ultrasonic, /cmd_vel, ...
+ULTRASONIC = 'ultrasonic'
+TARGET_DISTANCE = 'target/distance'
+TARGET_ANGLE = 'target/angle'
+ODOM = 'odom'
+CLOCK = 'clock'
+TRIAL_OUTCOME = 'trial/outcome'
+TRIAL_STATE = 'trial/state'
+SCENARIO_MAP = 'scenario/map'
+SCENARIO_MARKERS = 'scenario/markers'
+TRIAL_PATH = 'trial/path'
+ROBOT_MARKERS = 'robot/markers'
+REWARD = 'reward'
+CMD_VEL = 'cmd_vel'
+MOTOR_RATES = 'snn/motor_rates'
+SPIKE_COUNTS = 'snn/spike_counts'
+RESET_SERVICE = 'sim/reset'
+SESSION_TOPICS = (ULTRASONIC, TARGET_DISTANCE, TARGET_ANGLE, ODOM, CLOCK, TRIAL_OUTCOME,
+                  TRIAL_STATE, SCENARIO_MAP, SCENARIO_MARKERS, TRIAL_PATH, ROBOT_MARKERS,
+                  REWARD, CMD_VEL, MOTOR_RATES, SPIKE_COUNTS)
 
 SIM_NODE = 'sim'
 _CONTROLLER_NODES = {'Q': 'qlearning'}          # every SNN method: snn_controller
@@ -64,6 +70,17 @@ TARGET_RANGE_M = TARGET_RANGE_PX / PX_PER_M
 OUTCOME_LEVELS = {outcome: level[0] for outcome, level in (
     ('running', DiagnosticStatus.OK), ('arrival', DiagnosticStatus.OK),
     ('timeout', DiagnosticStatus.WARN), ('collision', DiagnosticStatus.ERROR))}
+
+
+def full_name(namespace, name):
+    """The full name of relative `name` in `namespace` ('' or '/' for the root)."""
+    return f'{namespace.rstrip("/")}/{name}'
+
+
+def topic_text(name):
+    """A topic as messages and errors name it: in the session's own namespace, from its
+    root (/odom for odom; a node's log line names its namespace)."""
+    return name if name.startswith('/') else '/' + name
 
 
 def controller_node_name(method):
@@ -115,7 +132,7 @@ def observation_cdr(obs, stamp_ns_):
 
 def scan_sectors_from_cdr(data, topic=ULTRASONIC):
     """The five sector ranges of a serialized LaserScan of any beam count (scan_sectors)."""
-    what = f'sensor_msgs/LaserScan on {topic}'
+    what = f'sensor_msgs/LaserScan on {topic_text(topic)}'
     reader = CdrReader(data, what)
     reader.header()
     angle_min_rad, _, angle_increment_rad, _, _, range_min_m, range_max_m = reader.float32s(
@@ -131,7 +148,7 @@ def scan_sectors_from_cdr(data, topic=ULTRASONIC):
 
 def distance_from_cdr(data, topic=TARGET_DISTANCE):
     """The float32 range of a serialized sensor_msgs/Range (finite, or a ValueError)."""
-    what = f'sensor_msgs/Range on {topic}'
+    what = f'sensor_msgs/Range on {topic_text(topic)}'
     reader = CdrReader(data, what)
     reader.header()
     reader.uint8('radiation_type')
@@ -142,7 +159,7 @@ def distance_from_cdr(data, topic=TARGET_DISTANCE):
 def bearing_from_cdr(data, topic=TARGET_ANGLE):
     """The bearing (vector.z, as float32) of a serialized geometry_msgs/Vector3Stamped
     (finite, or a ValueError)."""
-    what = f'geometry_msgs/Vector3Stamped on {topic}'
+    what = f'geometry_msgs/Vector3Stamped on {topic_text(topic)}'
     reader = CdrReader(data, what)
     reader.header()
     _, _, z = reader.float64s(3, 'vector')
@@ -181,7 +198,7 @@ def angular_z_from_cdr(data, topic=CMD_VEL):
     """angular.z (rad/s) of a serialized geometry_msgs/Twist: the steering of a step
     (linear.x is the robot's constant speed, which the world fixes); finite, or a
     ValueError."""
-    what = f'geometry_msgs/Twist on {topic}'
+    what = f'geometry_msgs/Twist on {topic_text(topic)}'
     _, _, _, _, _, angular_z = CdrReader(data, what).float64s(6, 'linear, angular')
     if not math.isfinite(angular_z):
         raise ValueError(f'{what}: angular.z is {angular_z}, not a finite yaw rate')
@@ -238,7 +255,7 @@ class OdomReading(NamedTuple):
 def odometry_from_cdr(data, topic=ODOM):
     """The OdomReading of a serialized nav_msgs/Odometry (finite, or a ValueError: a
     trial's path is made of them)."""
-    what = f'nav_msgs/Odometry on {topic}'
+    what = f'nav_msgs/Odometry on {topic_text(topic)}'
     reader = CdrReader(data, what)
     reader.header()
     reader.string('child_frame_id')
@@ -273,7 +290,7 @@ def trial_event_cdr(event, stamp_ns_):
 
 def trial_event_from_cdr(data, topic=TRIAL_OUTCOME):
     """The TrialEvent of a serialized DiagnosticArray (its first status)."""
-    what = f'diagnostic_msgs/DiagnosticArray on {topic}'
+    what = f'diagnostic_msgs/DiagnosticArray on {topic_text(topic)}'
     reader = CdrReader(data, what)
     reader.header()
     if reader.count('status') == 0:
@@ -303,7 +320,7 @@ class StepPart(NamedTuple):
 
     @property
     def what(self):
-        return f'{self.message_type.__name__} on {self.topic}'
+        return f'{self.message_type.__name__} on {topic_text(self.topic)}'
 
     def stamp_ns(self, data):
         return leading_stamp_ns(data, self.what)
@@ -365,12 +382,12 @@ def text_cdr(text):
 
 def text_from_cdr(data, topic):
     """The text of a serialized std_msgs/String."""
-    return CdrReader(data, f'std_msgs/String on {topic}').string('data')
+    return CdrReader(data, f'std_msgs/String on {topic_text(topic)}').string('data')
 
 
 def count_from_cdr(data, topic):
     """The data of a serialized std_msgs/UInt32."""
-    return CdrReader(data, f'std_msgs/UInt32 on {topic}').uint32('data')
+    return CdrReader(data, f'std_msgs/UInt32 on {topic_text(topic)}').uint32('data')
 
 
 def trial_state_from_cdr(data, topic=TRIAL_STATE):
@@ -378,9 +395,9 @@ def trial_state_from_cdr(data, topic=TRIAL_STATE):
     try:
         state = yaml.safe_load(text_from_cdr(data, topic))
     except yaml.YAMLError as error:
-        raise ValueError(f'std_msgs/String on {topic}: not YAML ({error})') from None
+        raise ValueError(f'std_msgs/String on {topic_text(topic)}: not YAML ({error})') from None
     if not isinstance(state, dict):
-        raise ValueError(f'std_msgs/String on {topic}: {state!r} is not a mapping')
+        raise ValueError(f'std_msgs/String on {topic_text(topic)}: {state!r} is not a mapping')
     return state
 
 
@@ -414,7 +431,7 @@ _ARRAY_DATA = {Float32MultiArray: CdrReader.float32_sequence,
 def labelled_array_from_cdr(data, labels, topic, message_type=Float32MultiArray):
     """The values (float64) of a serialized labelled *MultiArray, checking that its
     labels are exactly `labels`, one value each."""
-    what = f'std_msgs/{message_type.__name__} on {topic}'
+    what = f'std_msgs/{message_type.__name__} on {topic_text(topic)}'
     reader = CdrReader(data, what)
     layout = _layout_cdr(tuple(labels))
     if data[HEADER_BYTES:HEADER_BYTES + len(layout)] == layout:
@@ -444,6 +461,6 @@ def rewards_from_cdr(data):
     a NaN reward would turn every weight it reaches into NaN)."""
     values = labelled_array_from_cdr(data, GROUP_NAMES, REWARD, Float64MultiArray)
     if not all(map(math.isfinite, values.tolist())):
-        raise ValueError(f'std_msgs/Float64MultiArray on {REWARD}: rewards {values.tolist()} '
-                         'are not all finite')
+        raise ValueError(f'std_msgs/Float64MultiArray on {topic_text(REWARD)}: rewards '
+                         f'{values.tolist()} are not all finite')
     return values

@@ -32,7 +32,8 @@ from std_srvs.srv import Trigger
 from sim_node.scenario import load_scenario
 from snn_nav.bags.trial_rebuild import TrialRebuilder
 from snn_nav.experiments.methods import METHODS, method_config
-from snn_nav.experiments.session import movement_threshold_deg, session_phases, session_result
+from snn_nav.experiments.session import agent_origin, movement_threshold_deg, session_phases, \
+    session_result
 from snn_nav.ros.nodes.qos import (LATCHED_QOS, LATCHED_READER_QOS, STREAM_QOS,
                                    ThrottledWarning, subscribe_steps)
 from snn_nav.ros.nodes.runtime import BaseNode, Param, main as run_node
@@ -61,6 +62,8 @@ class ConductorNode(BaseNode):
         Param('learn', -1, 'learning trials (-1: the paper\'s count)'),
         Param('test', -1, 'testing trials (-1: the paper\'s count)'),
         Param('out', '', 'folder for result.json (empty: log only)'),
+        Param('agent', '', 'the agent.npz the controller started from, as result.json '
+              'records it (empty: a fresh agent)'),
         Param('control_period_s', 1.0, 'sim time of one control step (s), as the sim\'s'),
         Param('recorder', '', 'name of a recorder node to wait for: trial 1 resumes only '
               'once it subscribes every per-step topic and its bag holds step 0 (empty: '
@@ -81,6 +84,7 @@ class ConductorNode(BaseNode):
             method_config(self.method, overrides))
         self.rebuilder = TrialRebuilder(float(p['control_period_s']), self.movement_threshold_deg)
         self.controller = m.controller_node_name(self.method)
+        self.origin = agent_origin(p['agent']) if p['agent'] else None
         self.trials = []
         self.trials_ended = None       # the controller's count; None until the loop is live
         self.started = False
@@ -88,14 +92,14 @@ class ConductorNode(BaseNode):
         self.session_wall_s = 0.0      # from resuming trial 1 to the last outcome
         self.report = ''               # the line for the log of the trial just ended
         subscribe_steps(self, m.TRIAL_RECORD_PARTS, self.on_step, lambda part: STREAM_QOS)
-        self.trials_ended_topic = f'/{self.controller}/trials_ended'
+        self.trials_ended_topic = f'{self.controller}/trials_ended'
         self.trials_ended_warnings = ThrottledWarning(self)
         self.create_subscription(UInt32, self.trials_ended_topic, self._on_trials_ended,
                                  LATCHED_READER_QOS, raw=True)
         self.recorded_topics = set()   # what the recorder's bag holds messages of
         self.recorded_warnings = ThrottledWarning(self)
         if p['recorder']:
-            self.create_subscription(String, f'/{p["recorder"]}/topics_with_messages',
+            self.create_subscription(String, f'{p["recorder"]}/topics_with_messages',
                                      self._on_recorded, LATCHED_READER_QOS, raw=True)
         self.state_pub = self.create_publisher(String, m.TRIAL_STATE, LATCHED_QOS)
         self.sim_params = AsyncParameterClient(self, m.SIM_NODE)
@@ -122,7 +126,7 @@ class ConductorNode(BaseNode):
         self.sim_params.get_parameters(['start_schedule'], self._check_schedule)
 
     def _on_recorded(self, data):
-        topic = f'/{self.params["recorder"]}/topics_with_messages'
+        topic = f'{self.params["recorder"]}/topics_with_messages'
         try:
             self.recorded_topics = set(m.text_from_cdr(data, topic).split('\n'))
         except ValueError as error:
@@ -141,6 +145,7 @@ class ConductorNode(BaseNode):
         step_0 = {part.topic for part in m.STEP_PARTS + m.TRIAL_RECORD_PARTS}
         if self.method != 'Q':
             step_0.add(m.REWARD)
+        step_0 = {self.resolve_topic_name(topic) for topic in step_0}   # as the bag names them
         subscribed = all(any(info.node_name == recorder
                              for info in self.get_subscriptions_info_by_topic(topic))
                          for topic in step_0 | {m.CLOCK, m.CMD_VEL})
@@ -250,7 +255,7 @@ class ConductorNode(BaseNode):
             return
         if trials_ended > len(self.plan) or trials_ended < (self.trials_ended or 0):
             self.trials_ended_warnings.warn(
-                f'{self.trials_ended_topic}: {trials_ended} trials ended, after '
+                f'{m.topic_text(self.trials_ended_topic)}: {trials_ended} trials ended, after '
                 f'{self.trials_ended} of {len(self.plan)} planned')
             return
         self.trials_ended = trials_ended
@@ -264,6 +269,8 @@ class ConductorNode(BaseNode):
 
     def finish(self):
         result = session_result(self.method, self.scenario, self.params['seed'], self.trials)
+        if self.origin is not None:                # as Session.run records it
+            result = {**result, 'agent': self.origin}
         if self.params['out']:
             out = Path(self.params['out'])
             out.mkdir(parents=True, exist_ok=True)
