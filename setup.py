@@ -29,6 +29,7 @@ CONSOLE_SCRIPTS = [
     'reward_node = snn_nav.ros.nodes.reward:main',
     'qlearning_node = snn_nav.ros.nodes.qlearning:main',
     'conductor_node = snn_nav.ros.nodes.conductor:main',
+    'robot_bridge_node = snn_nav.ros.nodes.robot_bridge:main',
 ]
 
 setup(

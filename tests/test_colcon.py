@@ -22,7 +22,7 @@ def test_colcon_build_installs_runnable_nodes(tmp_path):
     install = tmp_path / 'install' / 'snn_nav'
     site = next((install / 'lib').glob('python3*/site-packages'))
     for node in ('sim_node', 'snn_controller_node', 'reward_node', 'qlearning_node',
-                 'conductor_node', 'recorder_node'):
+                 'conductor_node', 'recorder_node', 'robot_bridge_node'):
         assert (install / 'lib' / 'snn_nav' / node).exists(), node
     assert (install / 'share' / 'snn_nav' / 'config' / 'sim_node.yaml').exists()
     assert (install / 'share' / 'ament_index' / 'resource_index' / 'packages'

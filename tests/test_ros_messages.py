@@ -362,8 +362,9 @@ def node_classes():
     from snn_nav.ros.nodes.controller import SNNControllerNode
     from snn_nav.ros.nodes.qlearning import QLearningNode
     from snn_nav.ros.nodes.reward import RewardNode
+    from snn_nav.ros.nodes.robot_bridge import RobotBridgeNode
     return {'sim': SimNode, 'snn_controller': SNNControllerNode, 'qlearning': QLearningNode,
-            'reward': RewardNode, 'conductor': ConductorNode}
+            'reward': RewardNode, 'conductor': ConductorNode, 'robot_bridge': RobotBridgeNode}
 
 
 @pytest.mark.parametrize('name', sorted(node_classes()))

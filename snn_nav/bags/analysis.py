@@ -6,7 +6,11 @@ latched /trial/state (phase, trial index and the steering-movement threshold), t
 rewards and the motor rates. Trials are rebuilt by the conductor's own code
 (`trial_rebuild`) from the steps matched by stamp (the copies the sim republishes for
 late joiners dropped). So `summary.json` equals the run's own result.json in
-`sr_learning`, `sr_testing`, `nmv_learning`, `nmv_testing` and `trials`.
+`sr_learning`, `sr_testing`, `nmv_learning`, `nmv_testing` and `trials`. A robot's run
+(the robot bridge's, run_robot.py) has no scenario, and its steps' poses are on
+/trial/odom (the robot's own /odom is not per step): where a bag has /trial/odom, the
+trials are rebuilt from it, and without /scenario/map the paths are drawn alone, in
+the odom frame.
 
 Reading and decoding need no ROS graph, start no node and import no rclpy: a bag
 stores each message serialized, exactly as a raw subscription delivers it, so the
@@ -33,14 +37,20 @@ from snn_nav.snn.rewards import GROUP_NAMES, MOTORS
 from snn_nav.wire import messages as m
 
 # What an analysis reads of a bag (a viewer's /trial/path alone can outweigh the rest).
-ANALYSED_TOPICS = (m.SCENARIO_MAP, m.TRIAL_STATE, m.ODOM, m.TRIAL_OUTCOME, m.REWARD,
-                   m.MOTOR_RATES)
+ANALYSED_TOPICS = (m.SCENARIO_MAP, m.TRIAL_STATE, m.ODOM, m.TRIAL_ODOM, m.TRIAL_OUTCOME,
+                   m.REWARD, m.MOTOR_RATES)
+
+
+def is_robot_run(bag):
+    """Whether the bag is of a robot bridge's run: its steps' poses are on /trial/odom."""
+    return bool(bag.of(m.TRIAL_ODOM))
 
 
 def recorded_steps(bag):
     """[(stamp_ns, messages.OdomReading, TrialEvent)] of every step, once each, in stamp order."""
+    parts = m.ROBOT_RECORD_PARTS if is_robot_run(bag) else m.TRIAL_RECORD_PARTS
     return [(stamp_ns, parts['odom'], parts['event'])
-            for stamp_ns, parts in matched_steps(bag, m.TRIAL_RECORD_PARTS)]
+            for stamp_ns, parts in matched_steps(bag, parts)]
 
 
 def movement_threshold(states, override_deg=None):
@@ -150,14 +160,16 @@ def analyze(bag_path, movement_threshold_deg=None):
 
 
 def _analysis(bag, movement_threshold_deg):
-    scenario = recorded_scenario(bag)
+    robot_run = is_robot_run(bag) and not bag.of(m.SCENARIO_MAP)
+    scenario = None if robot_run else recorded_scenario(bag)
     steps, states = recorded_steps(bag), trial_states(bag)
     threshold_deg, threshold_source = movement_threshold(states, movement_threshold_deg)
     trials = recorded_trials(steps, states, threshold_deg)
     sr_learning, nmv_learning = phase_metrics(trials, 'learning')
     sr_testing, nmv_testing = phase_metrics(trials, 'testing')
     summary = {'bag': str(bag.path), 'complete': bag.complete,
-               'scenario': scenario.number if scenario.number is not None else scenario.name,
+               'scenario': None if scenario is None else
+               scenario.number if scenario.number is not None else scenario.name,
                'movement_threshold_deg': threshold_deg,
                'movement_threshold_source': threshold_source,
                'trials_planned': max((state['trials'] for state in states.values()),
@@ -175,7 +187,7 @@ def write_figures(analysis, out, bag_name):
     summary, scenario = analysis.summary, analysis.scenario
     written = [out / 'trajectories.png']
     trajectory_figure(scenario, summary['trials'], written[-1],
-                      f'{scenario.name}: {len(summary["trials"])} trials from {bag_name}')
+                      f'{where(scenario)}: {len(summary["trials"])} trials from {bag_name}')
     if analysis.rewards is not None:
         written.append(out / 'rewards.png')
         reward_figure(analysis.rewards, analysis.trial_ends_s, written[-1])
@@ -183,6 +195,11 @@ def write_figures(analysis, out, bag_name):
         written.append(out / 'motor_rates.png')
         motor_rate_figure(analysis.motor_rates, analysis.trial_ends_s, written[-1])
     return written
+
+
+def where(scenario):
+    """Where a run's trials took place, for people."""
+    return scenario.name if scenario is not None else 'a robot (frame odom)'
 
 
 def _number(value):
@@ -230,7 +247,7 @@ def cli_analyze(args):
               f'{summary["trials_planned"]} trials')
     phases = [t['phase'] for t in summary['trials']]
     print(f'{len(phases)} trials ({phases.count("learning")} learning, '
-          f'{phases.count("testing")} testing) in {scenario.name}')
+          f'{phases.count("testing")} testing) in {where(scenario)}')
     print(f'SR learning {percent_text(summary["sr_learning"])}, testing '
           f'{percent_text(summary["sr_testing"])}; '
           f'N_mv learning {_number(summary["nmv_learning"])}, '

@@ -101,9 +101,15 @@ OUTCOME_COLOURS = {'arrival': 'tab:green', 'collision': 'tab:red', 'timeout': 't
 
 
 def trajectory_figure(scenario, trials, path, title):
-    """The map with some trials' paths (as the paper's Figs. 9-14), to a PNG."""
+    """The map with some trials' paths (as the paper's Figs. 9-14), to a PNG; scenario
+    None (a robot's run): the paths alone, in the robot's odom frame."""
     figure, ax = plt.subplots(figsize=(6.4, 5.2))
-    draw_scenario(ax, scenario)
+    if scenario is not None:
+        draw_scenario(ax, scenario)
+    else:
+        ax.set_aspect('equal', adjustable='datalim')
+        ax.set_xlabel('x in frame odom (px = cm)')
+        ax.set_ylabel('y in frame odom (px = cm)')
     draw_trajectories(ax, trials)
     ax.set_title(title, fontsize=10)
     ax.legend(loc='upper right', fontsize=7, framealpha=0.9)

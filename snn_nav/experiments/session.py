@@ -99,11 +99,15 @@ def session_phases(scenario, method, n_learn=None, n_test=None):
 
 
 def session_result(method, scenario, seed, trials):
-    """The result.json dict of a session from its trial records (each with its phase)."""
+    """The result.json dict of a session from its trial records (each with its phase);
+    scenario None (a robot's session) is recorded as null."""
     sr_learning, nmv_learning = phase_metrics(trials, 'learning')
     sr_testing, nmv_testing = phase_metrics(trials, 'testing')
-    number = scenario.number
-    return {'method': method, 'scenario': number if number is not None else scenario.source,
+    if scenario is None:
+        label = None
+    else:
+        label = scenario.number if scenario.number is not None else scenario.source
+    return {'method': method, 'scenario': label,
             'seed': int(seed), 'sr_learning': sr_learning, 'sr_testing': sr_testing,
             'nmv_learning': nmv_learning, 'nmv_testing': nmv_testing, 'trials': trials}
 

@@ -41,10 +41,12 @@ NODE_MODULES = {
     'sim': 'sim_node.node', 'reward': 'snn_nav.ros.nodes.reward',
     'snn_controller': 'snn_nav.ros.nodes.controller', 'qlearning': 'snn_nav.ros.nodes.qlearning',
     'conductor': 'snn_nav.ros.nodes.conductor', 'recorder': 'snn_nav.ros.nodes.recorder',
+    'robot_bridge': 'snn_nav.ros.nodes.robot_bridge',
 }
 PARAMS_FILES = {'sim': 'sim_node.yaml', 'reward': 'reward_node.yaml',
                 'snn_controller': 'snn_controller_node.yaml',
-                'qlearning': 'qlearning_node.yaml', 'conductor': 'conductor_node.yaml'}
+                'qlearning': 'qlearning_node.yaml', 'conductor': 'conductor_node.yaml',
+                'robot_bridge': 'robot_bridge_node.yaml'}
 STOP_GRACE_S = 10.0
 GOODBYE_SETTLE_S = 0.1      # for the nodes still up to handle a stopped node's goodbye
 POLL_S = 0.05
@@ -70,14 +72,23 @@ def ros_value(value):
     return str(value)
 
 
-def node_command(name, params, extra_args=()):
-    """argv of node `name` with its parameter file and `params` on top."""
+def node_command(name, params, extra_args=(), params_files=()):
+    """argv of node `name` with its parameter file, then `params_files` (a user's), and
+    `params` on top (in ROS, what comes later wins)."""
     argv = [sys.executable, '-m', NODE_MODULES[name], *extra_args, '--ros-args']
     if name in PARAMS_FILES:
         argv += ['--params-file', str(config_dir() / PARAMS_FILES[name])]
+    for params_file in params_files:
+        argv += ['--params-file', str(params_file)]
     for key, value in params.items():
         argv += ['-p', f'{key}:={ros_value(value)}']
     return argv
+
+
+def remapped(argv, remaps):
+    """A node_command argv with ROS remaps {from: to} added (`-r from:=to`)."""
+    return [*argv, *(arg for source, target in remaps.items()
+                     for arg in ('-r', f'{source}:={target}'))]
 
 
 def stop(processes, names):

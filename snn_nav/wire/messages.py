@@ -47,8 +47,16 @@ CMD_VEL = '/cmd_vel'
 MOTOR_RATES = '/snn/motor_rates'
 SPIKE_COUNTS = '/snn/spike_counts'
 RESET_SERVICE = '/sim/reset'
+# A robot's own topics, and what the robot bridge adds (docs/ros.md "On a robot"): the
+# robot owns /odom and /cmd_vel, so the controller's command is remapped to
+# AGENT_CMD_VEL and the bridge's step-stamped pose goes out on TRIAL_ODOM.
+SCAN = '/scan'
+GOAL_POSE = '/goal_pose'
+AGENT_CMD_VEL = '/agent/cmd_vel'
+TRIAL_ODOM = '/trial/odom'
 
 SIM_NODE = 'sim'
+ROBOT_BRIDGE_NODE = 'robot_bridge'
 _CONTROLLER_NODES = {'Q': 'qlearning'}          # every SNN method: snn_controller
 ODOM_FRAME = 'odom'
 BASE_FRAME = 'base_link'
@@ -113,15 +121,29 @@ def observation_cdr(obs, stamp_ns_):
             angle_cdr(obs.target_bearing_rad, stamp_ns_))
 
 
-def scan_sectors_from_cdr(data, topic=ULTRASONIC):
-    """The five sector ranges of a serialized LaserScan of any beam count (scan_sectors)."""
+class ScanReading(NamedTuple):
+    """What the range reductions need of a LaserScan: its readings and their geometry."""
+    ranges_m: np.ndarray        # float32
+    angle_min_rad: float
+    angle_increment_rad: float
+    range_min_m: float
+    range_max_m: float
+
+
+def scan_from_cdr(data, topic=ULTRASONIC):
+    """The ScanReading of a serialized sensor_msgs/LaserScan."""
     reader = CdrReader(data, f'sensor_msgs/LaserScan on {topic}')
     reader.header()
     angle_min_rad, _, angle_increment_rad, _, _, range_min_m, range_max_m = reader.float32s(
         7, 'angle_min..range_max')
     ranges_m = reader.float32_sequence('ranges')
     reader.skip_sequence(4, 'intensities')
-    return reduce_scan(ranges_m, angle_min_rad, angle_increment_rad, range_min_m, range_max_m)
+    return ScanReading(ranges_m, angle_min_rad, angle_increment_rad, range_min_m, range_max_m)
+
+
+def scan_sectors_from_cdr(data, topic=ULTRASONIC):
+    """The five sector ranges of a serialized LaserScan of any beam count (scan_sectors)."""
+    return reduce_scan(*scan_from_cdr(data, topic))
 
 
 def distance_from_cdr(data, topic=TARGET_DISTANCE):
@@ -168,8 +190,13 @@ def angular_z_from_theta(theta_deg, period_s):
 
 def twist_cdr(theta_deg, speed_m_s, period_s):
     """The geometry_msgs/Twist of one control step: forward speed and yaw rate."""
-    angular_z = angular_z_from_theta(float(theta_deg), period_s)
-    return CdrWriter().float64s(float(speed_m_s), 0.0, 0.0, 0.0, 0.0, angular_z).bytes()
+    return velocity_cdr(speed_m_s, angular_z_from_theta(float(theta_deg), period_s))
+
+
+def velocity_cdr(linear_x_m_s, angular_z_rad_s):
+    """A geometry_msgs/Twist of a planar base: forward speed and yaw rate (REP 103)."""
+    return CdrWriter().float64s(float(linear_x_m_s), 0.0, 0.0, 0.0, 0.0,
+                                float(angular_z_rad_s)).bytes()
 
 
 def angular_z_from_cdr(data, topic=CMD_VEL):
@@ -199,6 +226,19 @@ def theta_from_angular_z(angular_z, period_s):
             candidates.append(value)
     exact = [theta for theta in candidates if angular_z_from_theta(theta, period_s) == angular_z]
     return min(exact, key=lambda theta: len(repr(theta))) if exact else estimate
+
+
+def goal_from_cdr(data, topic=GOAL_POSE):
+    """(frame_id, x_m, y_m) of a serialized geometry_msgs/PoseStamped (a goal: its
+    orientation is not used); x and y must be finite."""
+    what = f'geometry_msgs/PoseStamped on {topic}'
+    reader = CdrReader(data, what)
+    _, frame_id = reader.header()
+    x_m, y_m, _ = reader.float64s(3, 'pose.position')
+    reader.float64s(4, 'pose.orientation')
+    if not (math.isfinite(x_m) and math.isfinite(y_m)):
+        raise ValueError(f'{what}: pose.position ({x_m}, {y_m}) is not finite')
+    return frame_id, x_m, y_m
 
 
 def yaw_quaternion(heading_rad):
@@ -317,6 +357,11 @@ STEP_PARTS = (StepPart('scan', LaserScan, ULTRASONIC, scan_sectors_from_cdr),
 
 # What trial rebuilding reads of each step (the conductor live, analysis from a bag).
 TRIAL_RECORD_PARTS = (StepPart('odom', Odometry, ODOM, odometry_from_cdr), STEP_PARTS[-1])
+# The same beside a robot, whose own /odom is neither per step nor stamped with the steps:
+# the robot bridge's /trial/odom.
+ROBOT_RECORD_PARTS = (StepPart('odom', Odometry, TRIAL_ODOM,
+                               functools.partial(odometry_from_cdr, topic=TRIAL_ODOM)),
+                      STEP_PARTS[-1])
 
 
 def step_from_parts(parts):

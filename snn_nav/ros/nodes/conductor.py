@@ -18,6 +18,13 @@ controller has closed it (its ~/trials_ended), it writes result.json
 (session.session_result) and timing.json (session_wall_s: wall time from resuming
 trial 1 to the last outcome, start-up excluded) and exits; a failed check exits
 non-zero.
+
+The world need not be the sim: `world_node` names the node whose `paused` and
+`auto_reset` parameters and `~/reset` service it drives (the robot bridge's are the
+sim's). With `scenario` empty it plays a robot's session: `learn` learning trials,
+then `test` testing trials, with no start schedule (a robot starts each trial where
+the last one left it); result.json's scenario is then null. Run it with
+`-r /odom:=/trial/odom` beside the robot bridge: the robot's own /odom is not per step.
 """
 import json
 import sys
@@ -42,6 +49,11 @@ from snn_nav.wire import messages as m
 READY_POLL_S = 0.1
 
 
+def robot_phases(n_learn, n_test):
+    """A robot session's phases, as session_phases gives a scenario's (-1: none)."""
+    return [('learning', max(n_learn, 0), None, True), ('testing', max(n_test, 0), None, False)]
+
+
 def trial_plan(phases):
     """[(phase, schedule, learning)] per trial, from session_phases."""
     return [(phase, schedule, learning)
@@ -54,11 +66,14 @@ class ConductorNode(BaseNode):
     ROLE = Role.SIDE            # follows the steps; the loop waits for it only at trial ends
     PARAMETERS = (
         Param('method', 'S4', ' | '.join(METHODS) + ' (picks the controller node)'),
-        Param('scenario', '1', 'scenario number, name or YAML path (as given to sim_node)'),
+        Param('scenario', '1', 'scenario number, name or YAML path (as given to sim_node); '
+              'empty: a robot\'s session (no scenario, no start schedule)'),
+        Param('world_node', m.SIM_NODE, 'the node that plays the world: its paused, auto_reset '
+              '(and start_schedule) parameters and its ~/reset service'),
         Param('config', '', 'YAML of overrides, as given to the controller (empty: none)'),
         Param('seed', 0, 'session seed (recorded in result.json)'),
-        Param('learn', -1, 'learning trials (-1: the paper\'s count)'),
-        Param('test', -1, 'testing trials (-1: the paper\'s count)'),
+        Param('learn', -1, 'learning trials (-1: the paper\'s count; a robot\'s: none)'),
+        Param('test', -1, 'testing trials (-1: the paper\'s count; a robot\'s: none)'),
         Param('out', '', 'folder for result.json (empty: log only)'),
         Param('control_period_s', 1.0, 'sim time of one control step (s), as the sim\'s'),
         Param('recorder', '', 'name of a recorder node to wait for: trial 1 resumes only '
@@ -70,9 +85,12 @@ class ConductorNode(BaseNode):
         super().__init__('conductor')
         p = self.params
         self.method = p['method']
-        self.scenario = load_scenario(p['scenario'])
-        counts = [None if p[name] < 0 else p[name] for name in ('learn', 'test')]
-        self.plan = trial_plan(session_phases(self.scenario, self.method, *counts))
+        self.scenario = load_scenario(p['scenario']) if p['scenario'] else None
+        if self.scenario is None:
+            self.plan = trial_plan(robot_phases(p['learn'], p['test']))
+        else:
+            counts = [None if p[name] < 0 else p[name] for name in ('learn', 'test')]
+            self.plan = trial_plan(session_phases(self.scenario, self.method, *counts))
         overrides = config.load_overrides(p['config']) if p['config'] else None
         # What counts as a steering movement is the learner's own; it goes out on
         # /trial/state so that a bag's analysis counts N_mv as this run does.
@@ -94,11 +112,12 @@ class ConductorNode(BaseNode):
             self.create_subscription(String, f'/{p["recorder"]}/topics_with_messages',
                                      self._on_recorded, LATCHED_QOS, raw=True)
         self.state_pub = self.create_publisher(String, m.TRIAL_STATE, LATCHED_QOS)
-        self.sim_params = AsyncParameterClient(self, m.SIM_NODE)
+        self.sim_params = AsyncParameterClient(self, p['world_node'])
         self.controller_params = AsyncParameterClient(self, self.controller)
-        self.reset_client = self.create_client(Trigger, m.RESET_SERVICE)
+        self.reset_client = self.create_client(Trigger, f'/{p["world_node"]}/reset')
         self.ready_timer = self.create_timer(READY_POLL_S, self._start_when_ready)
-        self.get_logger().info(f'{self.method} on {self.scenario.name}, seed {p["seed"]}: '
+        where = self.scenario.name if self.scenario else f'the robot ({p["world_node"]})'
+        self.get_logger().info(f'{self.method} on {where}, seed {p["seed"]}: '
                                f'{len(self.plan)} trials')
 
     # --- start-up ---------------------------------------------------------------------
@@ -114,6 +133,9 @@ class ConductorNode(BaseNode):
         self.ready_timer.cancel()
         if not self.plan:
             self.finish()
+            return
+        if self.scenario is None:           # a robot: no start schedule to check
+            self.controller_params.get_parameters(['learning'], self._check_learning)
             return
         self.sim_params.get_parameters(['start_schedule'], self._check_schedule)
 
@@ -131,12 +153,15 @@ class ConductorNode(BaseNode):
         if not recorder:
             return True
         # Step 0's stamped messages (what the paused sim republishes), and the reward.
-        step_0 = {part.topic for part in m.STEP_PARTS + m.TRIAL_RECORD_PARTS}
+        # (Names as remapped: beside a robot, the step's pose is /trial/odom.)
+        step_0 = {self.resolve_topic_name(part.topic)
+                  for part in m.STEP_PARTS + m.TRIAL_RECORD_PARTS}
         if self.method != 'Q':
             step_0.add(m.REWARD)
+        per_step = {m.CMD_VEL} if self.scenario is None else {m.CLOCK, m.CMD_VEL}
         subscribed = all(any(info.node_name == recorder
                              for info in self.get_subscriptions_info_by_topic(topic))
-                         for topic in step_0 | {m.CLOCK, m.CMD_VEL})
+                         for topic in step_0 | per_step)
         return subscribed and step_0 <= self.recorded_topics
 
     def _check_schedule(self, future):
@@ -207,7 +232,7 @@ class ConductorNode(BaseNode):
         def next_step(future):
             if future is not None:
                 self._checked_set(future)
-            if schedule != last_schedule:
+            if schedule != last_schedule:         # never for a robot: no schedule
                 self.sim_params.set_parameters([Parameter('start_schedule', value=schedule)],
                                                self._then_reset)
             else:

@@ -1,0 +1,86 @@
+"""A robot's laser scan seen from its rim: the five ultrasonic sectors and the safety reading.
+
+The simulator's ultrasonic ranges are free distances from the robot's rim (0 when
+touching, model.md section 2.1); a laser scan's are from the sensor. With the sensor at
+the robot's centre (as on a TurtleBot3, give or take a few centimetres), subtracting
+`robot_radius_m` from each reading makes them the same thing. It is done BEFORE the
+sectors are capped at the 3 m ultrasonic range: capping first would turn "no echo"
+(3 m) into an echo 3 m minus the radius away.
+
+Readings follow REP 117, in any angular convention (0..2 pi or -pi..pi, clockwise
+drivers with a negative increment: every beam's bearing is wrapped):
+- +inf: no return -> no echo;
+- -inf: closer than range_min -> touching (0 m from the rim);
+- NaN, finite values outside [range_min, range_max], and 0.0 (the TurtleBot3 LDS-01
+  driver's "no return", which also has range_min 0.12 m; a return from the sensor's own
+  centre is never a measurement) -> not a reading, ignored.
+Rim distances below 0 (an echo inside the body's radius) count as 0.
+
+The safety reading is the nearest rim distance within 90 degrees of ahead, with its
+bearing (which side to turn away to); the same behind, for backing off.
+"""
+import functools
+from typing import NamedTuple
+
+import numpy as np
+
+from snn_nav.wire.scan_sectors import beam_angles_rad, reduce_scan
+
+HALF_PLANE_RAD = np.pi / 2.0
+
+
+class Nearest(NamedTuple):
+    """The nearest reading of a half plane: rim distance (inf: none) and its bearing."""
+    distance_m: float
+    bearing_rad: float
+
+
+class ScanView(NamedTuple):
+    """One scan from the rim."""
+    sectors_m: np.ndarray       # the five ultrasonic ranges, float32, right to left
+    nearest_ahead: Nearest      # within 90 degrees of ahead
+    nearest_behind: Nearest     # the other half
+
+
+@functools.lru_cache(maxsize=32)
+def _half_planes(angle_min_rad, angle_increment_rad, n_beams):
+    """(wrapped bearing of each beam, mask of those within 90 degrees of ahead)."""
+    bearings = np.angle(np.exp(1j * beam_angles_rad(angle_min_rad, angle_increment_rad,
+                                                    n_beams)))
+    ahead = np.abs(bearings) <= HALF_PLANE_RAD
+    for array in (bearings, ahead):
+        array.setflags(write=False)
+    return bearings, ahead
+
+
+def rim_ranges(ranges_m, range_min_m, range_max_m, robot_radius_m):
+    """Each reading as a rim distance (float32): NaN where it is no reading, +inf for no
+    return, 0 for closer than range_min."""
+    ranges = np.asarray(ranges_m, dtype=np.float32)
+    with np.errstate(invalid='ignore'):
+        measured = (ranges >= range_min_m) & (ranges <= range_max_m) & (ranges != 0.0)
+    rim = np.full(ranges.shape, np.nan, dtype=np.float32)
+    rim[measured] = np.maximum(ranges[measured] - np.float32(robot_radius_m), 0.0)
+    rim[ranges == np.inf] = np.inf
+    rim[ranges == -np.inf] = 0.0
+    return rim
+
+
+def _nearest(rim, bearings, mask):
+    finite = mask & np.isfinite(rim)
+    if not finite.any():
+        return Nearest(float('inf'), 0.0)
+    index = np.flatnonzero(finite)[np.argmin(rim[finite])]
+    return Nearest(float(rim[index]), float(bearings[index]))
+
+
+def scan_view(scan, robot_radius_m):
+    """The ScanView of a messages.ScanReading, for a robot of radius robot_radius_m."""
+    if not robot_radius_m >= 0.0:
+        raise ValueError(f'robot_radius_m must be >= 0, got {robot_radius_m}')
+    rim = rim_ranges(scan.ranges_m, scan.range_min_m, scan.range_max_m, robot_radius_m)
+    rim_max_m = max(float(scan.range_max_m) - robot_radius_m, 0.0)
+    sectors = reduce_scan(rim, scan.angle_min_rad, scan.angle_increment_rad, 0.0, rim_max_m)
+    bearings, ahead = _half_planes(float(scan.angle_min_rad), float(scan.angle_increment_rad),
+                                   rim.size)
+    return ScanView(sectors, _nearest(rim, bearings, ahead), _nearest(rim, bearings, ~ahead))
