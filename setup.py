@@ -30,6 +30,7 @@ CONSOLE_SCRIPTS = [
     'qlearning_node = snn_nav.ros.nodes.qlearning:main',
     'conductor_node = snn_nav.ros.nodes.conductor:main',
     'viewer_node = snn_nav.ros.nodes.viewer:main',
+    'robot_bridge_node = snn_nav.ros.nodes.robot_bridge:main',
 ]
 
 setup(

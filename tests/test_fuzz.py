@@ -16,10 +16,11 @@ import numpy as np
 import pytest
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import Twist, Vector3Stamped
+from geometry_msgs.msg import PoseStamped, Twist, Vector3Stamped
 from hypothesis import given, settings, strategies as st
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
+from rclpy.serialization import serialize_message
 from sensor_msgs.msg import LaserScan, Range
 from std_msgs.msg import Float64MultiArray, String, UInt32
 
@@ -32,6 +33,7 @@ from snn_nav.ros.nodes.qlearning import QLearningNode
 from snn_nav.ros.nodes.qos import LATCHED_QOS, STREAM_QOS
 from snn_nav.ros.nodes.recorder import RecorderNode
 from snn_nav.ros.nodes.reward import RewardNode
+from snn_nav.ros.nodes.robot_bridge import RobotBridgeNode
 from snn_nav.ros.nodes.viewer import ViewerNode
 from snn_nav.wire import messages as m
 from snn_nav.wire.lockstep import MAX_LEAD_NS, MAX_PENDING, StepAssembler
@@ -53,9 +55,11 @@ PARAMETER_SERVICES = ('describe_parameters', 'get_parameter_types', 'get_paramet
 
 # Topics by the full names a node in the root namespace subscribes.
 ULTRASONIC, TARGET_DISTANCE, TARGET_ANGLE, TRIAL_OUTCOME, ODOM, REWARD, CMD_VEL, \
-    RESET_SERVICE, TRIAL_STATE, CLOCK = map(m.topic_text, (
+    RESET_SERVICE, TRIAL_STATE, CLOCK, SCAN, GOAL_POSE, AGENT_CMD_VEL = map(m.topic_text, (
         m.ULTRASONIC, m.TARGET_DISTANCE, m.TARGET_ANGLE, m.TRIAL_OUTCOME, m.ODOM, m.REWARD,
-        m.CMD_VEL, m.RESET_SERVICE, m.TRIAL_STATE, m.CLOCK))
+        m.CMD_VEL, m.RESET_SERVICE, m.TRIAL_STATE, m.CLOCK, m.SCAN, m.GOAL_POSE,
+        m.AGENT_CMD_VEL))
+BRIDGE_RESET = m.topic_text(f'{m.ROBOT_BRIDGE_NODE}/reset')
 
 
 def step_messages(stamp_ns, outcome='running', trial=1, step=0):
@@ -75,6 +79,28 @@ EXAMPLES = {**step_messages(STAMP_NS), REWARD: m.reward_cdr(np.linspace(-1.0, 1.
             TRIALS_ENDED: bytes([0, 1, 0, 0, 1, 0, 0, 0]),          # UInt32 1
             TOPICS_WITH_MESSAGES: m.text_cdr('/odom\n/reward'), CLOCK: m.clock_cdr(STAMP_NS),
             TRIAL_STATE: m.trial_state_cdr('learning', 1, 3)}
+
+
+def robot_scan():
+    """A robot's 360-beam LaserScan (LDS-01 layout: 0..2 pi, 0.0 for no return), 2 m all
+    round but for a wall 1 m to the left."""
+    scan = LaserScan()
+    scan.angle_min, scan.angle_increment = 0.0, 2.0 * np.pi / 360
+    scan.angle_max = 2.0 * np.pi - scan.angle_increment
+    scan.range_min, scan.range_max = 0.12, 3.5
+    scan.ranges = [2.0] * 80 + [1.0] * 20 + [2.0] * 260
+    return serialize_message(scan)
+
+
+def goal_pose(x_m, y_m):
+    goal = PoseStamped()
+    goal.header.frame_id = m.ODOM_FRAME
+    goal.pose.position.x, goal.pose.position.y = x_m, y_m
+    return serialize_message(goal)
+
+
+EXAMPLES.update({SCAN: robot_scan(), GOAL_POSE: goal_pose(3.0, 0.0),
+                 AGENT_CMD_VEL: m.twist_cdr(-8.0, 0.15, 1.0)})
 
 
 class Fuzzed(NamedTuple):
@@ -166,6 +192,24 @@ def recorder_works(node, feed, seen):
     assert node.writer.message_count == count + 1
 
 
+def bridge_before(node, feed):
+    feed(SCAN, EXAMPLES[SCAN])
+    feed(ODOM, EXAMPLES[ODOM])
+
+
+def bridge_works(node, feed, seen):
+    """With a real scan and pose in, a tick builds a step of a goal and the robot is
+    sent a command."""
+    feed(GOAL_POSE, EXAMPLES[GOAL_POSE])
+    feed(SCAN, EXAMPLES[SCAN])
+    feed(ODOM, step_messages(NEXT_NS)[ODOM])
+    node._tick()
+    commands = len(seen(CMD_VEL))
+    node.send_command()
+    assert len(seen(CMD_VEL)) == commands + 1
+    assert node.bridge.route.target == (3.0, 0.0)
+
+
 # Node class -> how it is fuzzed. A new node (the robot bridge) is one more entry.
 NODES = {
     SimNode: Fuzzed(frozenset({CMD_VEL, RESET_SERVICE}), nothing, sim_works),
@@ -177,6 +221,8 @@ NODES = {
     RecorderNode: Fuzzed(STEP_TOPICS | RECORD_TOPICS | {REWARD, CMD_VEL, CLOCK, TRIAL_STATE},
                          recorder_before, recorder_works),
     ViewerNode: Fuzzed(frozenset({CLOCK, TRIAL_STATE}), viewer_before, viewer_works),
+    RobotBridgeNode: Fuzzed(frozenset({SCAN, ODOM, GOAL_POSE, AGENT_CMD_VEL, BRIDGE_RESET}),
+                            bridge_before, bridge_works),
 }
 # What the recorder is offered to record (it subscribes to what has publishers).
 OFFERED = {ULTRASONIC: LaserScan, TARGET_DISTANCE: Range, TARGET_ANGLE: Vector3Stamped,
@@ -217,7 +263,7 @@ class NodeUnderFuzz:
             inputs[sub.topic_name] = (strategy, sub.callback)
         for service in self.node.services:
             if not service.srv_name.endswith(PARAMETER_SERVICES):
-                inputs[m.topic_text(service.srv_name)] = (      # as it was given
+                inputs[self.node.resolve_service_name(service.srv_name)] = (
                     any_message(service.srv_type.Request),
                     lambda request, service=service: service.callback(
                         request, service.srv_type.Response()))

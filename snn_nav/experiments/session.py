@@ -185,10 +185,11 @@ def scenario_key(scenario):
 
 
 def session_result(method, scenario, seed, trials):
-    """The result.json dict of a session from its trial records (each with its phase)."""
+    """The result.json dict of a session from its trial records (each with its phase);
+    scenario None (a robot's session) is recorded as null."""
     sr_learning, nmv_learning = phase_metrics(trials, 'learning')
     sr_testing, nmv_testing = phase_metrics(trials, 'testing')
-    return {'method': method, 'scenario': scenario_key(scenario),
+    return {'method': method, 'scenario': None if scenario is None else scenario_key(scenario),
             'seed': int(seed), 'sr_learning': sr_learning, 'sr_testing': sr_testing,
             'nmv_learning': nmv_learning, 'nmv_testing': nmv_testing, 'trials': trials}
 
