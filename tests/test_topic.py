@@ -105,7 +105,7 @@ def test_a_type_without_a_python_class_here_is_one_line(ros_domain, spawn, tmp_p
 # '== NAME' line.
 VERBS = {
     'state': 'snn-nav topic echo /lab/trial/state --once',  # the loop is live: all nodes up
-    'list': 'snn-nav topic list -t',
+    'list': 'snn-nav topic list -t --spin-time 6',   # a loaded machine discovers slowly
     'info': 'snn-nav topic info -v /lab/trial/state',
     'scan': 'snn-nav topic echo /lab/ultrasonic --once',
     'position': 'snn-nav topic echo /lab/odom --once --field pose.pose.position',
