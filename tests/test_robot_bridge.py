@@ -141,6 +141,8 @@ def test_a_safety_stop_ends_the_trial_and_the_recovery_starts_the_next(
         answered = set()
 
         def drive_straight():
+            if not answers.get_subscription_count():   # as the controller holds its answer
+                return False
             for event, msg in zip(events_of(probe), probe.received[m.TRIAL_OUTCOME]):
                 stamp = stamp_of(msg)
                 if event.outcome == 'running' and stamp not in answered:

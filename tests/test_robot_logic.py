@@ -161,9 +161,9 @@ def angular_z(theta_deg):
 def test_nothing_starts_before_scan_odom_and_a_goal():
     robot = Robot(goals=())
     assert robot.bridge.tick(robot.now_s, 0) is None
-    assert robot.bridge.start_problem(robot.now_s) == f'no {m.SCAN} yet'
+    assert robot.bridge.start_problem(robot.now_s) == f'no {m.topic_text(m.SCAN)} yet'
     robot.feed(scan=True, odom=False)
-    assert robot.bridge.start_problem(robot.now_s) == f'no {m.ODOM} yet'
+    assert robot.bridge.start_problem(robot.now_s) == f'no {m.topic_text(m.ODOM)} yet'
     robot.feed()
     assert 'no goal yet' in robot.bridge.start_problem(robot.now_s)
     assert robot.tick() is None
@@ -212,20 +212,28 @@ def test_a_late_answer_stops_the_robot_and_drives_nothing():
     assert robot.bridge.command(robot.now_s + 0.25).cause == ANSWER_LATE
     robot.tick(0.3)
     assert robot.tick(0.0).theta_deg == 0.0                    # nothing drove it
-    assert not robot.bridge.add_answer(angular_z(-20.0), robot.now_s)   # step 2's
+    assert robot.bridge.add_answer(angular_z(-20.0), robot.now_s)   # step 2's: behind, in time
     assert robot.bridge.add_answer(angular_z(-20.0), robot.now_s)       # step 3's
     assert robot.bridge.command(robot.now_s).cause is None
 
 
 def test_answers_are_matched_to_steps_in_order():
-    """An answer that comes after a newer step is out was that older step's: it drives
-    nothing, and the next answer is the newer step's."""
+    """The n-th answer is the n-th waiting step's: a controller one step behind (within
+    answer_timeout_s) still drives, with each answer in turn, and is never refused for
+    good for being behind."""
     robot = Robot()
     robot.tick()
     robot.tick()                                   # step 0 still unanswered
-    assert not robot.bridge.add_answer(angular_z(5.0), robot.now_s)     # step 0's
+    assert robot.bridge.add_answer(angular_z(5.0), robot.now_s)         # step 0's
+    assert robot.bridge.command(robot.now_s).angular_z_rad_s == pytest.approx(angular_z(5.0))
     assert robot.bridge.add_answer(angular_z(7.0), robot.now_s)         # step 1's
     assert robot.bridge.command(robot.now_s).angular_z_rad_s == pytest.approx(angular_z(7.0))
+    assert not robot.bridge.add_answer(angular_z(9.0), robot.now_s)     # no step awaits one
+    robot.tick()                                   # behind again (steps 2 and 3 out):
+    robot.tick()                                   # still driven, answer after answer
+    assert robot.bridge.add_answer(angular_z(3.0), robot.now_s)
+    assert robot.bridge.command(robot.now_s).cause is None
+    assert robot.bridge.add_answer(angular_z(3.0), robot.now_s)
 
 
 def test_a_stale_scan_stops_the_robot_and_holds_the_steps():
@@ -244,7 +252,7 @@ def test_a_stale_scan_stops_the_robot_and_holds_the_steps():
         stale = robot.now_s - last_new_s > SETTINGS.stale_after_s
         assert (step is None) == stale
         assert (robot.bridge.command(robot.now_s).cause ==
-                f'{m.SCAN} is stale (no new message for stale_after_s)') == stale
+                f'{m.topic_text(m.SCAN)} is stale (no new message for stale_after_s)') == stale
     assert stale
     assert robot.tick() is not None                # fresh again: the trial goes on
 

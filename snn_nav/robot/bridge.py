@@ -30,8 +30,10 @@ for the same goal. A trial also starts only with the front clear, else a recover
 Answers. The controller answers each running step once, in order (docs/ros.md,
 Lockstep), so the n-th answer is matched to the n-th running step still waiting for
 one; steps older than answer_timeout_s wait no more (a controller that starts late falls
-into step). An answer to such a step, or to one that a newer step has followed, drives
-nothing. An answer drives the robot until the next one, and for at most
+into step), and an answer to such a step drives nothing. An answer to a step that a
+newer one has followed still drives: the controller is behind, by less than
+answer_timeout_s (refusing it would leave a controller one tick behind refused for
+good, the robot standing still). An answer drives the robot until the next one, and for at most
 answer_timeout_s after the next step is out: a late answer stops the robot. The
 steering angle is read with the controller's control_period_s, clipped to +-90 degrees
 as the world clips it, and sent as Twist(speed_m_s, -radians(theta) * control_rate_hz):
@@ -160,8 +162,8 @@ class RobotBridge:
         self.settings = settings.checked()
         self.period_ns = m.period_ns(1.0 / settings.control_rate_hz)
         self.route = GoalRoute(goals)
-        self.scan = Input(m.SCAN)
-        self.odom = Input(m.ODOM)
+        self.scan = Input(m.topic_text(m.SCAN))
+        self.odom = Input(m.topic_text(m.ODOM))
         self.paused = False
         self.auto_reset = True
         self.trial = 0
@@ -287,6 +289,7 @@ class RobotBridge:
     def _end(self, outcome, now_s):
         self.running = False
         self._answer = None
+        self._waiting.clear()            # no answer drives a trial that is over
         if outcome == 'arrival':
             self.route.advance()
         elif outcome == 'collision':
@@ -299,6 +302,7 @@ class RobotBridge:
         the recovery if one is under way; a trial under way is dropped."""
         self.running = False
         self._answer = None
+        self._waiting.clear()
         self.start_due = True
 
     def resume(self, now_s):
@@ -328,7 +332,7 @@ class RobotBridge:
         if not self._waiting:
             return False
         serial, _ = self._waiting.popleft()
-        if serial != self._serial or not self.running:
+        if not self.running:
             return False
         theta_deg = m.theta_from_angular_z(angular_z, self.settings.control_period_s)
         if not math.isfinite(theta_deg):

@@ -27,8 +27,11 @@ from rclpy.signals import SignalHandlerOptions
 
 from snn_nav.ros.topic import discover
 
-SPIN_S = 1.0
 ANNOUNCEMENT_PERIOD_S = 3.0     # Fast DDS's: the longest a busy graph takes to be known
+# A whole announcement period: with localhost discovery a running node may first answer
+# a newcomer at its next periodic announcement (a 1 s look missed a running session in
+# 2 of 4 tries, started just after its conductor).
+SPIN_S = ANNOUNCEMENT_PERIOD_S
 VERBS = {'publisher': 'publishes', 'subscription': 'subscribes to'}
 
 
