@@ -19,10 +19,19 @@ def _handler(target):
     return run
 
 
-def _positive_int(text):
+def positive_int(text):
+    """An argparse type: a whole number >= 1."""
     value = int(text)
     if value < 1:
         raise argparse.ArgumentTypeError(f'must be a positive integer, got {value}')
+    return value
+
+
+def positive_float(text):
+    """An argparse type: a finite number > 0."""
+    value = float(text)
+    if not 0 < value < float('inf'):
+        raise argparse.ArgumentTypeError(f'must be a positive number, got {text}')
     return value
 
 
@@ -70,7 +79,7 @@ def add_sensor_arguments(parser):
     parser.add_argument('--sensor', choices=('rays', 'scan'), default='rays',
                         help='rays: the paper\'s five ultrasonic rays; scan: a full-turn scan of '
                         '--beams beams reduced to the five sectors, as the robot bridge does')
-    parser.add_argument('--beams', type=_positive_int, default=360, help='beams of the scan')
+    parser.add_argument('--beams', type=positive_int, default=360, help='beams of the scan')
 
 
 def _add_run(sub):
@@ -200,9 +209,9 @@ def _add_topic(sub):
     echo.add_argument('-f', '--full-length', action='store_true',
                       help='every item of long arrays and strings (default: the first 128)')
     hz = verbs.add_parser('hz', help='a topic\'s rate of messages, once a second')
-    hz.add_argument('-w', '--window', type=_positive_int, default=10000,
+    hz.add_argument('-w', '--window', type=positive_int, default=10000,
                     help='messages the statistics run over')
-    hz.add_argument('--count', type=_positive_int, help='exit after this many reports')
+    hz.add_argument('--count', type=positive_int, help='exit after this many reports')
     for verb in (info, echo, hz):
         verb.add_argument('topic', help='a topic name, e.g. /ultrasonic')
     for verb in (echo, hz):

@@ -28,6 +28,7 @@ import shutil
 import sys
 from pathlib import Path
 
+from snn_nav.cli import positive_float, positive_int
 from snn_nav.experiments.methods import METHODS
 from snn_nav.ros.supervisor import (add_stack_arguments, node_command, remapped, run_stack,
                                     viewer_commands)
@@ -46,20 +47,6 @@ ROBOT_ENDPOINTS = (
     (m.GOAL_POSE, 'publisher', 'a goal tool (RViz, Nav2)'),
     (m.CLOCK, 'publisher', "a simulated robot's clock"),
     (m.CLOCK, 'subscription', 'a node on sim time'))
-
-
-def positive_float(text):
-    value = float(text)
-    if not value > 0 or value == float('inf'):
-        raise argparse.ArgumentTypeError(f'must be a positive number, got {text}')
-    return value
-
-
-def positive_int(text):
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f'must be a positive integer, got {text}')
-    return value
 
 
 def goals_text(text):
