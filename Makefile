@@ -32,7 +32,16 @@ demo: $(STAMP)
 	@$(PY) -m snn_nav.experiments.session 'S4x, the demo (ROS 2)=runs/demo/result.json' \
 		"S4, the paper's network=runs/demo-s4/result.json"
 
-test: $(STAMP)
+# Foxglove's own client libraries (npm, pinned) for tests/test_foxglove.py, installed
+# before the suite enters its loopback-only namespace, where no registry can be reached;
+# without npm those tests skip and say why.
+FOXGLOVE_CLIENT := tests/foxglove_client
+FOXGLOVE_STAMP := $(FOXGLOVE_CLIENT)/node_modules/.package-lock.json
+
+$(FOXGLOVE_STAMP): $(FOXGLOVE_CLIENT)/package.json $(FOXGLOVE_CLIENT)/package-lock.json
+	if command -v npm >/dev/null; then npm ci --prefix $(FOXGLOVE_CLIENT) --no-audit --no-fund; fi
+
+test: $(STAMP) $(FOXGLOVE_STAMP)
 	$(ISOLATE) $(PY) -m pytest tests $(PYTEST_ARGS)
 
 # The engine benchmark against Brian2, cython and C++ standalone (needs g++). brian2 2.9.0

@@ -34,7 +34,8 @@ DECODED_TOPICS = ('/odom', '/robot/markers', '/scenario/markers', '/trial/path',
 
 @pytest.fixture(scope='session')
 def foxglove_client():
-    """argv prefix of the Node test client, its pinned packages installed (npm ci)."""
+    """argv prefix of the Node test client, its pinned packages installed (npm ci; `make
+    test` runs it before the suite enters its namespace, which reaches no registry)."""
     node, npm = shutil.which('node'), shutil.which('npm')
     if node is None or npm is None:
         pytest.skip('node and npm are needed for the tests with Foxglove\'s client libraries')
