@@ -399,14 +399,14 @@ def test_a_session_beside_a_garbage_publisher_gives_the_trials_it_gives_alone(
     out = tmp_path / 'ros'
     garbage_publisher = f'{sys.executable} {__file__.rsplit("/", 1)[0]}/garbage_publisher.py'
     argv = [sys.executable, '-m', 'snn_nav.ros.launch', '--method', 'S4', '--scenario', '1',
-            '--seed', '3', '--learn', '2', '--test', '1', '--out', str(out), '--step-limit',
+            '--seed', '3', '--learn', '3', '--test', '2', '--out', str(out), '--step-limit',
             '25', '--record', str(tmp_path / 'run.mcap'), '--beside', garbage_publisher]
     process = spawn(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     log, _ = process.communicate(timeout=240)
     assert process.returncode == 0, log
     session = Session('S4', '1', 3)
     session.world.step_limit = 25
-    assert json.loads((out / 'result.json').read_text()) == session.run(2, 1, progress=False)
+    assert json.loads((out / 'result.json').read_text()) == session.run(3, 2, progress=False)
     for topic in (CMD_VEL, REWARD, ULTRASONIC, ODOM, TRIALS_ENDED,
                   TOPICS_WITH_MESSAGES):
         assert re.search(rf'skipped a message: .*{topic}', log), (topic, log)
