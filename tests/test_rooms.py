@@ -11,7 +11,7 @@ from sim_node.scenario import load_scenario
 from sim_node.shapes import Box, StartCircle
 from snn_nav.cli import main as snn_nav
 
-SEEDS = range(50)
+SEEDS = range(20)          # the rooms the results report on
 
 
 @pytest.fixture(scope='module')
