@@ -5,6 +5,8 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 ISOLATE := $(PY) -m snn_nav.isolation --
 PYTEST_ARGS ?=
+# Two pytest-xdist workers: about half the suite's time waits on processes and sockets.
+PYTEST_WORKERS ?= 2
 
 .PHONY: demo test install bench clean
 
@@ -42,7 +44,7 @@ $(FOXGLOVE_STAMP): $(FOXGLOVE_CLIENT)/package.json $(FOXGLOVE_CLIENT)/package-lo
 	if command -v npm >/dev/null; then npm ci --prefix $(FOXGLOVE_CLIENT) --no-audit --no-fund; fi
 
 test: $(STAMP) $(FOXGLOVE_STAMP)
-	$(ISOLATE) $(PY) -m pytest tests $(PYTEST_ARGS)
+	$(ISOLATE) $(PY) -m pytest tests -n $(PYTEST_WORKERS) $(PYTEST_ARGS)
 
 # The engine benchmark against Brian2, cython and C++ standalone (needs g++). brian2 2.9.0
 # needs numpy < 2.3, so it gets its own venv, used only by `snn-nav bench` (as a

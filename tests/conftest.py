@@ -17,8 +17,12 @@ from snn_nav.ros import supervisor
 settings.register_profile('behaviour', deadline=None)
 settings.load_profile('behaviour')
 
-_domain_ids = itertools.count(1)
 MAX_DOMAIN_ID = 200          # Fast DDS port arithmetic allows up to 232
+# Under pytest-xdist (make test runs two workers) worker k of n takes the ids k+1, k+1+n,
+# ...: no two tests running at once share a domain.
+_WORKER = int(os.environ.get('PYTEST_XDIST_WORKER', 'gw0').removeprefix('gw'))
+_WORKERS = int(os.environ.get('PYTEST_XDIST_WORKER_COUNT', '1'))
+_domain_ids = itertools.count(_WORKER, _WORKERS)
 
 
 @pytest.fixture

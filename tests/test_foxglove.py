@@ -63,13 +63,13 @@ def free_port():
         return sock.getsockname()[1]
 
 
-def live_client(client, spawn, url, *topics, seconds=60):
+def live_client(client, spawn, url, *topics, seconds=120):
     return spawn([*client, 'live', url, str(seconds), *topics], stdout=subprocess.PIPE,
                  text=True)
 
 
 def received(process):
-    out, _ = process.communicate(timeout=120)
+    out, _ = process.communicate(timeout=180)
     assert process.returncode == 0
     return json.loads(out)
 
@@ -205,13 +205,15 @@ def test_a_live_session_in_foxglove(foxglove_client, ros_domain, spawn, tmp_path
     launcher = spawn([sys.executable, '-m', 'snn_nav.ros.launch', '--method', 'Q',
                       '--scenario', '1', '--seed', '3', '--learn', str(learn), '--test',
                       str(test), '--step-limit', str(step_limit), '--out', str(out),
-                      '--record', str(bag_path), '--foxglove', str(port)],
+                      '--record', str(bag_path), '--foxglove', str(port), '--no-graph-check'],
                      stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     url = f'ws://127.0.0.1:{port}'
     watchers = [live_client(foxglove_client, spawn, url, '/odom=5', '/robot/markers=5',
                             '/scenario/markers') for _ in range(10)]
-    reports = [received(watchers[0])]                  # the loop runs: a late client now
-    late = live_client(foxglove_client, spawn, url, '/scenario/markers', '/trial/state')
+    reports = [received(watchers[0])]                  # the loop runs: a late client now,
+    # which stays for a second /clock: the first may be the start's, stamped 0 (unset)
+    late = live_client(foxglove_client, spawn, url, '/scenario/markers', '/trial/state',
+                       '/clock=2')
     ws_raw.garbage_client(port)
     ws_raw.mid_frame_client(port)
     ws_raw.not_websocket_client(port)

@@ -400,7 +400,8 @@ def test_a_session_beside_a_garbage_publisher_gives_the_trials_it_gives_alone(
     garbage_publisher = f'{sys.executable} {__file__.rsplit("/", 1)[0]}/garbage_publisher.py'
     argv = [sys.executable, '-m', 'snn_nav.ros.launch', '--method', 'S4', '--scenario', '1',
             '--seed', '3', '--learn', '3', '--test', '2', '--out', str(out), '--step-limit',
-            '25', '--record', str(tmp_path / 'run.mcap'), '--beside', garbage_publisher]
+            '25', '--record', str(tmp_path / 'run.mcap'), '--no-graph-check', '--beside',
+            garbage_publisher]
     process = spawn(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     log, _ = process.communicate(timeout=240)
     assert process.returncode == 0, log

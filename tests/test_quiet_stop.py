@@ -17,7 +17,8 @@ NOISE = ('Traceback', '[FATAL]', '[ERROR]', 'Error occurred at', 'context is inv
 
 def launcher(out):
     return [sys.executable, '-m', 'snn_nav.ros.launch', '--method', 'Q', '--scenario', '1',
-            '--seed', '5', '--learn', '100000', '--test', '0', '--out', str(out)]
+            '--seed', '5', '--learn', '100000', '--test', '0', '--out', str(out),
+            '--no-graph-check']
 
 
 def run_and_stop(spawn, out, target):

@@ -89,7 +89,8 @@ def test_a_second_session_on_the_same_graph_is_refused_and_the_first_goes_on(
     """The first runs slowly (0.5 s a reward: 15 s once live), so that the second looks
     while it runs."""
     slow = ('--reward-latency-s', '0.5')
-    first = spawn(launcher('S4', 3, tmp_path / 'first', *slow, step_limit=SLOW_STEP_LIMIT),
+    first = spawn(launcher('S4', 3, tmp_path / 'first', '--no-graph-check', *slow,
+                           step_limit=SLOW_STEP_LIMIT),
                   stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     lines = []
     for line in first.stderr:

@@ -26,7 +26,7 @@ SLOW_STEP_LIMIT = 6         # 0.6 s per reward: a few steps make the point
 def launcher(method, out, *extra, learn=2, test=1, step_limit=STEP_LIMIT):
     return [sys.executable, '-m', 'snn_nav.ros.launch', '--method', method, '--scenario', '1',
             '--seed', '3', '--learn', str(learn), '--test', str(test), '--out', str(out),
-            '--step-limit', str(step_limit), *extra]
+            '--step-limit', str(step_limit), '--no-graph-check', *extra]
 
 
 def in_process(method, learn, test, step_limit, tmp_path):

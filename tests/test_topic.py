@@ -127,7 +127,7 @@ LISTED = ['/lab/clock [rosgraph_msgs/msg/Clock]', '/lab/cmd_vel [geometry_msgs/m
 def test_the_verbs_beside_a_running_stack_print_what_it_publishes(ros_domain, spawn, tmp_path):
     process = spawn([sys.executable, '-m', 'snn_nav.ros.launch', '--method', 'Q', '--scenario',
                      '1', '--seed', '2', '--learn', '100000', '--test', '0', '--out',
-                     str(tmp_path), '--namespace', 'lab', '--beside', BESIDE],
+                     str(tmp_path), '--namespace', 'lab', '--no-graph-check', '--beside', BESIDE],
                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     log = []
     for line in process.stderr:

@@ -30,7 +30,10 @@ machine reaches it at the address asked for.
 --namespace NS puts every node, and so every topic and service of the stack, under /NS
 (`--ros-args -r __ns:=/NS`), and before any node starts, the launcher refuses a graph
 that another session or stack already uses there (snn_nav.ros.graph_check): two
-sessions in different namespaces, or domains, never cross.
+sessions in different namespaces, or domains, never cross. The look takes about 4 s;
+--no-graph-check skips it, for a domain known to be the session's alone (a fresh
+ROS_DOMAIN_ID); inside --isolated's namespace the graph is the session's alone, so the
+look is skipped there by itself.
 """
 import argparse
 import contextlib
@@ -351,6 +354,9 @@ def add_stack_arguments(parser):
     parser.add_argument('--record', metavar='FILE.mcap', help='record every topic to a bag')
     parser.add_argument('--isolated', action='store_true',
                         help='run the stack in a fresh loopback-only network namespace')
+    parser.add_argument('--no-graph-check', dest='graph_check', action='store_false',
+                        help='start without first looking for another session on the graph '
+                        '(about 4 s): for a ROS_DOMAIN_ID known to be this session\'s alone')
     parser.add_argument('--namespace', type=namespace_argument, default='', metavar='NS',
                         help='run every node, topic and service under /NS (default: the '
                         'root namespace)')
@@ -421,6 +427,8 @@ def run_stack(prog, module, argv, args, build_commands, controller, prepare=None
     if args.isolated and os.environ.get(isolation.INSIDE_MARK) != '1':
         inner = [sys.executable, '-m', module, *[arg for arg in argv if arg != '--isolated']]
         command, env = isolation.isolated_command(inner), isolation.isolated_env()
+        if command != inner:           # a fresh namespace: its graph is the session's alone
+            command = isolation.isolated_command([*inner, '--no-graph-check'])
         with tempfile.TemporaryDirectory(prefix='snn_nav-') as folder:
             if args.foxglove is not None and command != inner:
                 env[FOXGLOVE_RELAY] = relay_foxglove_out(args.foxglove, folder)
@@ -432,7 +440,8 @@ def run_stack(prog, module, argv, args, build_commands, controller, prepare=None
     commands = {name: in_namespace(command, args.namespace)
                 for name, command in build_commands(args).items()}
     cpus = cpu_sets(commands, controller, args.controller_cpu)
-    refuse_shared_graph(args.namespace, commands, topics, expected)
+    if args.graph_check:
+        refuse_shared_graph(args.namespace, commands, topics, expected)
     if prepare is not None:
         prepare()
     with realtime_scheduling(args.realtime_priority):
