@@ -179,30 +179,31 @@ LIDAR_SECTORS_M = [3.0, 3.0, 0.0, 0.8, 0.8]
 LIDAR_TARGET = (2.0, 0.5)          # distance m, bearing rad
 
 
-def lidar_scan():
+def lidar_scan(stamp_ns=LIDAR_STAMP_NS):
     """720 beams over 360 degrees (0.5 degree apart, from behind), REP 117 values."""
     scan = LaserScan()
-    scan.header.stamp.sec = LIDAR_STAMP_NS // 1_000_000_000
+    scan.header.stamp.sec = stamp_ns // 1_000_000_000
     scan.angle_min, scan.angle_increment = -math.pi, math.pi / 360
     scan.range_min, scan.range_max = 0.1, 12.0
     scan.ranges = [math.inf] * 300 + [math.nan] * 20 + [-math.inf] + [0.8] * 399
     return scan
 
 
-def publish_lidar_step(probe, copies=2, first_copy=None):
-    """One running step with the lidar scan, published `copies` times (republished);
-    first_copy {topic: bytes} replaces those parts in the first copy."""
+def publish_lidar_step(probe, copies=2, first_copy=None, stamp_ns=LIDAR_STAMP_NS,
+                       event=m.TrialEvent(1, 0, 'running')):
+    """One step (by default trial 1's first, running) with the lidar scan, published
+    `copies` times (republished); first_copy {topic: bytes} replaces those parts in the
+    first copy. stamp_ns: whole seconds."""
     kinds = {m.ULTRASONIC: LaserScan, m.TARGET_DISTANCE: Range,
              m.TARGET_ANGLE: Vector3Stamped, m.TRIAL_OUTCOME: DiagnosticArray}
     publishers = {topic: probe.node.create_publisher(kind, topic, STREAM_QOS)
                   for topic, kind in kinds.items()}
     probe.spin_until(lambda: all(p.get_subscription_count() for p in publishers.values()), 60,
                      'the controller subscribing')
-    _, distance, angle = m.observation_cdr(Observation([3.0] * 5, *LIDAR_TARGET),
-                                           LIDAR_STAMP_NS)
-    event = m.trial_event_cdr(m.TrialEvent(1, 0, 'running'), LIDAR_STAMP_NS)
+    _, distance, angle = m.observation_cdr(Observation([3.0] * 5, *LIDAR_TARGET), stamp_ns)
+    event = m.trial_event_cdr(event, stamp_ns)
     for copy in range(copies):
-        for topic, msg in ((m.ULTRASONIC, lidar_scan()), (m.TARGET_DISTANCE, distance),
+        for topic, msg in ((m.ULTRASONIC, lidar_scan(stamp_ns)), (m.TARGET_DISTANCE, distance),
                            (m.TARGET_ANGLE, angle), (m.TRIAL_OUTCOME, event)):
             publishers[topic].publish((first_copy or {}).get(topic, msg) if copy == 0 else msg)
         probe.spin_for(0.5)
@@ -327,3 +328,26 @@ def test_qlearning_node_acts_on_the_reduced_scan_from_its_checkpoint(ros_domain,
         assert len(commands) == 1
         assert commands[0].angular.z == pytest.approx(math.radians(30.0))   # left: z > 0
         stop_cleanly([controller])
+
+
+def test_a_checkpoint_that_cannot_be_saved_is_one_line_and_the_controller_learns_on(
+        ros_domain, spawn, python):
+    """Its folder gone (or the disk full): each failed save is a warning naming the
+    file, the trials after it are answered, and the stop says the last one is lost."""
+    checkpoint = '/proc/no_such_folder/q.npz'        # no one can write there, root neither
+    with Probe(ros_domain) as probe:
+        probe.collect(Twist, m.CMD_VEL, STREAM_QOS)
+        controller = spawn(node(python, 'snn_nav.ros.nodes.qlearning',
+                                f'checkpoint:={checkpoint}'),
+                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        for trial in (1, 2, 3):                       # a step, then the trial's end
+            stamp_ns = 2 * trial * 1_000_000_000
+            publish_lidar_step(probe, stamp_ns=stamp_ns, event=m.TrialEvent(trial, 0, 'running'))
+            probe.spin_until(lambda: len(probe.received[m.CMD_VEL]) == trial, 30,
+                             f'the answer in trial {trial}')
+            publish_lidar_step(probe, stamp_ns=stamp_ns + 1_000_000_000,
+                               event=m.TrialEvent(trial, 1, 'collision'))
+        stderr = stopped_cleanly(controller)
+    failed = [line for line in stderr.splitlines() if 'the agent learns on, unsaved' in line]
+    assert failed and all(f'could not write {checkpoint}' in line for line in failed), stderr
+    assert f'the last checkpoint is lost: could not write {checkpoint}' in stderr

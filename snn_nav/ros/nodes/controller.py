@@ -83,6 +83,7 @@ class AgentNode(BaseNode):
                 self.agent = type(self.agent).load(checkpoint)
                 self.get_logger().info(f'loaded {checkpoint}')
             self.checkpoint_writer = BackgroundFileWriter(checkpoint)
+            self.checkpoint_failed = ThrottledWarning(self, 'the agent learns on, unsaved')
         self.period_s = float(p['control_period_s'])
         m.period_ns(self.period_s)                 # rejects a non-positive period
         self.speed_m_s = STEP_PX / PX_PER_M / self.period_s
@@ -155,18 +156,27 @@ class AgentNode(BaseNode):
 
     def save_checkpoint(self):
         """The agent's archive is built here, written to disk on a thread: the next
-        trial's first step does not wait for the file system."""
+        trial's first step does not wait for the file system. A save that failed (the
+        disk full, the folder gone) is one warning, and the next trial end saves again:
+        the run goes on."""
         if self.checkpoint_writer is None:
             return
         archive = io.BytesIO()
         self.agent.save(archive)
-        self.checkpoint_writer.write(archive.getbuffer())
+        try:
+            self.checkpoint_writer.write(archive.getbuffer())
+        except OSError as error:            # the last save's failure, reported now
+            self.checkpoint_failed.warn(error)
+            self.checkpoint_writer.write(archive.getbuffer())
 
     def destroy_node(self):
-        """The last checkpoint is on disk (or its failure raised) before the node goes."""
+        """The last checkpoint is on disk, or one error line says it is not, before the
+        node goes."""
         try:
             if self.checkpoint_writer is not None:
                 self.checkpoint_writer.wait()
+        except OSError as error:
+            self.get_logger().error(f'the last checkpoint is lost: {error}')
         finally:
             super().destroy_node()
 
