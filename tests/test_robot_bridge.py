@@ -160,6 +160,9 @@ def test_a_safety_stop_ends_the_trial_and_the_recovery_starts_the_next(
         start_2 = poses[next(stamp for stamp, e in events.items() if e.trial == 2)]
         assert 1.0 < stop_x < 2.0                 # the box's face is 1.8 m ahead
         assert stop_x - start_2.x >= 0.1          # backed off
+        # latched: it comes once the probe's subscription is matched, which on a busy
+        # machine can be after trial 2 has begun
+        probe.spin_until(lambda: probe.received['contacts'], 30, "the base's contact count")
         assert [msg.data for msg in probe.received['contacts']][-1] == 0
         stderr = stop(bridge)
         stop(base)
