@@ -9,6 +9,7 @@ processes inside a fresh network namespace that has only `lo`:
 
 Usage: python -m snn_nav.isolation [--require] -- COMMAND [ARG ...]
 """
+import functools
 import os
 import shlex
 import shutil
@@ -18,8 +19,10 @@ import sys
 INSIDE_MARK = 'SNN_NAV_ISOLATED'
 
 
+@functools.cache
 def _unshare_flags():
-    """The unshare flags that work here, or None where no namespace can be made."""
+    """The unshare flags that work here, or None where no namespace can be made (probed
+    once a process: what the machine allows does not change while it runs)."""
     if shutil.which('unshare') is None or shutil.which('ip') is None:
         return None
     candidates = (['-n'], ['-rn']) if os.geteuid() == 0 else (['-rn'],)

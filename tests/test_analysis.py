@@ -141,7 +141,8 @@ def test_a_recorded_launch_analyses_to_the_result_it_printed(tmp_path, ros_domai
     launch = subprocess.run(
         [sys.executable, str(ROOT / 'launch_scripts' / 'run_experiment.py'), '--method', 'S4',
          '--scenario', '1', '--seed', '3', '--learn', '1', '--test', '1', '--out', str(out),
-         '--record', str(bag), '--no-graph-check'], cwd=ROOT, capture_output=True, text=True, timeout=120)
+         '--record', str(bag), '--no-graph-check'],
+        cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert launch.returncode == 0, launch.stderr[-2000:]
     result = json.loads((out / 'result.json').read_text())
     printed = next(line for line in launch.stderr.splitlines()

@@ -427,10 +427,11 @@ def run_stack(prog, module, argv, args, build_commands, controller, prepare=None
     if args.isolated and os.environ.get(isolation.INSIDE_MARK) != '1':
         inner = [sys.executable, '-m', module, *[arg for arg in argv if arg != '--isolated']]
         command, env = isolation.isolated_command(inner), isolation.isolated_env()
-        if command != inner:           # a fresh namespace: its graph is the session's alone
+        isolated = command != inner    # a fresh namespace: its graph is the session's alone
+        if isolated:
             command = isolation.isolated_command([*inner, '--no-graph-check'])
         with tempfile.TemporaryDirectory(prefix='snn_nav-') as folder:
-            if args.foxglove is not None and command != inner:
+            if args.foxglove is not None and isolated:
                 env[FOXGLOVE_RELAY] = relay_foxglove_out(args.foxglove, folder)
             return run_forwarding_signals(command, env)
     if args.foxglove is not None and FOXGLOVE_RELAY in os.environ:
