@@ -24,6 +24,8 @@ def test_presets_are_table_two(method, hidden, table, rule, k):
 
 EXTENSIONS = {'network.ultrasonic_code': ('clearance', 'proximity'),
               'network.target_code': ('region_rate', 'bearing_pair'),
+              'network.front_code': ('one_group', 'sided'),
+              'network.target_near_obstacle': ('fire', 'silent'),
               'network.initial_weights': ('independent', 'mirrored'),
               'reward.side_rule': ('nearest_reading', 'nearest_interval'),
               'reward.target_reward': ('one_sided', 'push_pull'),

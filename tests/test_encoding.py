@@ -8,6 +8,7 @@ import pytest
 from sim_node.observation import Observation
 from snn_nav.snn.config import NetworkConfig
 from snn_nav.snn.encoding import group_frequencies_hz, input_groups
+from snn_nav.snn.rewards import obstacle_side
 
 PAPER = NetworkConfig()
 EXTENDED = NetworkConfig(ultrasonic_code='proximity', target_code='bearing_pair')
@@ -43,3 +44,42 @@ def test_the_bearing_pair_fires_the_target_side_in_proportion_to_the_bearing(
     rates = group_frequencies_hz(obs([300] * 5, 450, bearing_deg), EXTENDED)
     assert len(rates) == 8 and rates[5] == 75.0
     assert rates[6:] == pytest.approx([right_hz, left_hz], abs=1e-4)
+
+
+SIDED = NetworkConfig(ultrasonic_code='proximity', target_code='bearing_pair',
+                      front_code='sided')
+
+
+@pytest.mark.parametrize('ranges_px, right_hz, left_hz', [
+    ([300, 300, 50, 300, 300], 100.0, 0.0),   # only the front is near: a tie, the right
+    ([300, 150, 50, 300, 300], 100.0, 0.0),   # the right diagonal nearer
+    ([300, 300, 150, 250, 80], 0.0, 50.0),    # the left beam nearest: the left
+    ([150, 300, 50, 180, 300], 0.0, 100.0),   # sides tie (100-199 px), left diagonal nearer
+    ([300, 300, 250, 120, 300], 0.0, 0.0)])   # the front clear: both silent
+def test_the_sided_front_fires_the_group_of_the_side_the_rewards_name(
+        ranges_px, right_hz, left_hz):
+    names = input_groups(SIDED)
+    assert names[:6] == ('us_right', 'us_right_diag', 'us_front_right', 'us_front_left',
+                         'us_left_diag', 'us_left') and len(names) == 9
+    rates = group_frequencies_hz(obs(ranges_px, 450, 0.0), SIDED)
+    assert rates[2:4].tolist() == [right_hz, left_hz]
+    one = group_frequencies_hz(obs(ranges_px, 450, 0.0), EXTENDED)
+    assert rates[[0, 1, 4, 5]].tolist() == one[[0, 1, 3, 4]].tolist()
+    side = obstacle_side(np.array(ranges_px, dtype=float), 'nearest_interval')
+    if right_hz or left_hz:
+        assert (side == 'right') == (right_hz > 0)
+
+
+@pytest.mark.parametrize('code', ['region_rate', 'bearing_pair'])
+def test_the_target_side_falls_silent_while_an_obstacle_is_within_the_nearest_interval(code):
+    gated = NetworkConfig(ultrasonic_code='proximity', target_code=code,
+                          target_near_obstacle='silent')
+    firing = NetworkConfig(ultrasonic_code='proximity', target_code=code)
+    n_side = 1 if code == 'region_rate' else 2
+    for ranges_px, near in (([300, 300, 300, 99, 300], True), ([300, 300, 300, 100, 300], False),
+                            ([300] * 5, False)):
+        rates = group_frequencies_hz(obs(ranges_px, 450, 60.0), gated)
+        free = group_frequencies_hz(obs(ranges_px, 450, 60.0), firing)
+        assert rates[:-n_side].tolist() == free[:-n_side].tolist()   # beams, distance
+        assert free[-n_side:].max() > 0
+        assert rates[-n_side:].tolist() == ([0.0] * n_side if near else free[-n_side:].tolist())

@@ -76,11 +76,12 @@ def test_mirrored_initial_weights_give_the_right_half_the_left_halfs_weights_mir
     cfg = snn_config('S4x')
     layout = build_layout(cfg.network)
     mirror = mirror_inputs(cfg.network, layout)
-    # us_right (group 0) <-> us_left (4), diagonals 1 <-> 3, front 2 and distance 5 are
-    # their own mirror images, target_right (6) <-> target_left (7); place kept.
-    assert [int(layout.input_group[mirror[30 * g + 7]]) for g in range(8)] == \
-        [4, 3, 2, 1, 0, 5, 7, 6]
-    assert all(mirror[30 * g + 7] % 30 == 7 for g in range(8))
+    # us_right (group 0) <-> us_left (5), diagonals 1 <-> 4, front right 2 <-> front
+    # left 3, distance 6 its own mirror image, target_right (7) <-> target_left (8);
+    # place kept.
+    assert [int(layout.input_group[mirror[30 * g + 7]]) for g in range(9)] == \
+        [5, 4, 3, 2, 1, 0, 6, 8, 7]
+    assert all(mirror[30 * g + 7] % 30 == 7 for g in range(9))
     m_ih, m_ho = initial_magnitudes(layout, np.random.default_rng(0), mirror)
     left, right = layout.hidden_motor == 0, layout.hidden_motor == 1
     np.testing.assert_array_equal(m_ih[:, right], m_ih[mirror][:, left])

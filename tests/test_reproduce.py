@@ -109,4 +109,4 @@ def test_the_goal_seeking_ablation_moves_one_departure_at_a_time():
         assert changed == set(overrides), label
     added = {next(iter(o)) for label, _, o in variants if label.startswith('S4 + ')}
     removed = {next(iter(o)) for label, _, o in variants if label.startswith('S4x - ')}
-    assert added == removed and len(added) == 7
+    assert added == removed and len(added) == 9

@@ -1,6 +1,6 @@
 """The SNN controller behind the agents' protocol (docs/contracts.md).
 
-One control step: encode the observation as the seven groups' Poisson rates (model.md section 2),
+One control step: encode the observation as its input groups' Poisson rates (model.md section 2),
 run one SNN window with the weights held constant, steer from the motor neurons'
 rates over the window (model.md section 7), and, while learning, update the weights at the window's
 end with the reward computed from the same observation (model.md section 5 Choice). The terminal
@@ -193,7 +193,7 @@ class SNNAgent:
 
     # -- the engine --------------------------------------------------------------------
     def run_window(self, group_rates_hz, reward, learning):
-        """Simulate one window with the seven groups firing at `group_rates_hz`.
+        """Simulate one window with the input groups firing at `group_rates_hz`.
 
         While learning, advance the eligibility and update the weights with `reward`;
         otherwise the eligibility is not tracked (testing trials never learn).

@@ -70,6 +70,15 @@ class NetworkConfig:
     # 'bearing_pair': two groups, target on the right / on the left, each at the top
     # rate times min(|bearing|, 90 deg) / 90 deg on its side, silent on the other.
     target_code: str = 'region_rate'
+    # 'one_group': the front beam is one group (paper V-B); 'sided': two, obstacle ahead
+    # on the right / on the left as the sides' intervals tell (interval_side), the other
+    # silent, so that each group's synapses get rewards of one sign (model.md section 10.1).
+    front_code: str = 'one_group'
+    # 'fire': the target's side groups fire whatever the beams read (paper V-B);
+    # 'silent': they are silent while a beam reads in its nearest interval (0-99 px,
+    # where r1 and r2 apply), so that an obstacle reflex is not summed with a target
+    # reflex that undoes it (model.md section 10.1).
+    target_near_obstacle: str = 'fire'
     # 'independent': every initial weight drawn on its own (Table I); 'mirrored': the
     # right half's weights those of the left half from the mirrored inputs, so the
     # untrained robot has no handedness to unlearn (model.md section 10.1).
@@ -80,6 +89,8 @@ class NetworkConfig:
                         'frequency_table': ('reference', 'proposed'),
                         'ultrasonic_code': ('clearance', 'proximity'),
                         'target_code': ('region_rate', 'bearing_pair'),
+                        'front_code': ('one_group', 'sided'),
+                        'target_near_obstacle': ('fire', 'silent'),
                         'initial_weights': ('independent', 'mirrored'),
                         'reduced_bound_synapses': ('onto_hidden_I', 'onto_hidden_E', 'none')})
         _positive(self, ('n_input_e_per_group', 'n_input_i_per_group', 'w_max_mv',

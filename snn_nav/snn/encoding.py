@@ -14,7 +14,11 @@ TARGET_DISTANCE_EDGES_PX = tuple(TARGET_RANGE_PX * k / 4 for k in (1, 2, 3))
 N_ULTRASONIC_INTERVALS = 3
 N_DISTANCE_INTERVALS = 4
 N_REGIONS = 4
-ULTRASONIC_GROUPS = ('us_right', 'us_right_diag', 'us_front', 'us_left_diag', 'us_left')
+# Ultrasonic beams, right to left (-90, -45, 0, +45, +90 degrees): which side each is on.
+RIGHT_BEAMS, FRONT_BEAM, LEFT_BEAMS = (0, 1), 2, (3, 4)
+# The front beam's groups by NetworkConfig.front_code: the paper's one group, or a pair
+# that names the side the obstacle ahead is on (model.md section 10.1).
+FRONT_GROUPS = {'one_group': ('us_front',), 'sided': ('us_front_right', 'us_front_left')}
 # The target's groups by NetworkConfig.target_code: the paper's one angle group, or the
 # two of a bearing pair (model.md section 10.1).
 TARGET_GROUPS = {'region_rate': ('target_distance', 'target_angle'),
@@ -29,14 +33,26 @@ FREQUENCY_TABLES_HZ = {
 
 
 def input_groups(network_cfg):
-    """The names of the input groups, in neuron order: five beams right to left, then
+    """The names of the input groups, in neuron order: the beams right to left, then
     the target's groups."""
-    return ULTRASONIC_GROUPS + TARGET_GROUPS[network_cfg.target_code]
+    return (('us_right', 'us_right_diag') + FRONT_GROUPS[network_cfg.front_code] +
+            ('us_left_diag', 'us_left') + TARGET_GROUPS[network_cfg.target_code])
 
 
 def ultrasonic_intervals(ranges_px):
     """Each beam's interval (0..2): what the network sees of a range."""
     return np.searchsorted(ULTRASONIC_EDGES_PX, ranges_px, side='right')
+
+
+def interval_side(seen):
+    """'right' or 'left': the side of an obstacle as the network sees it, from the five
+    beams' intervals: the side whose nearest beam is in the nearer interval, else the
+    side of the nearer diagonal, else the right (model.md section 10.2); the front
+    beam, on neither side, never decides."""
+    right, left = min(seen[b] for b in RIGHT_BEAMS), min(seen[b] for b in LEFT_BEAMS)
+    if right == left:
+        right, left = seen[RIGHT_BEAMS[1]], seen[LEFT_BEAMS[0]]
+    return 'left' if left < right else 'right'
 
 
 def intervals(observation: Observation):
@@ -54,11 +70,19 @@ def group_frequencies_hz(observation: Observation, network_cfg):
     if network_cfg.ultrasonic_code == 'proximity':
         ultrasonic_hz = ultrasonic_hz[::-1]
     index = intervals(observation)
-    rates = [ultrasonic_hz[i] for i in index[:5]] + [distance_hz[index[5]]]
+    rates = [ultrasonic_hz[i] for i in index[:5]]
+    if network_cfg.front_code == 'sided':
+        front = rates[FRONT_BEAM]
+        pair = (front, 0.0) if interval_side(index[:5]) == 'right' else (0.0, front)
+        rates[FRONT_BEAM:FRONT_BEAM + 1] = pair
+    rates.append(distance_hz[index[5]])
     if network_cfg.target_code == 'region_rate':
-        rates.append(region_hz[index[6]])
+        side_hz = [region_hz[index[6]]]
     else:
-        rates.extend(bearing_pair_hz(observation.target_bearing_rad, region_hz[-1]))
+        side_hz = list(bearing_pair_hz(observation.target_bearing_rad, region_hz[-1]))
+    if network_cfg.target_near_obstacle == 'silent' and min(index[:5]) == 0:
+        side_hz = [0.0] * len(side_hz)
+    rates.extend(side_hz)
     return np.asarray(rates, dtype=np.float64)
 
 

@@ -1,8 +1,8 @@
 """The feed-forward network's structure: layers, Dale signs, synapse groups and bounds (model.md section 3).
 
 Neuron order, fixed everywhere (spike counts, saved weights):
-- input: the groups of encoding.input_groups (5 ultrasonic right to left, distance, then
-  the angle or the bearing pair), each 15 E then 15 I;
+- input: the groups of encoding.input_groups (the beams right to left, the front one
+  group or a pair, then distance, then the angle or the bearing pair), each 15 E then 15 I;
 - hidden: the left motor's half, then the right's; each half E then I (reference: 105 E;
   proposed: 52 E + 52 I);
 - motor: left, right.
@@ -27,7 +27,7 @@ N_MOTORS = len(MOTORS)
 class Layout:
     """Everything fixed about a network of a given NetworkConfig."""
     sign_input: np.ndarray        # (n_input,) +1 E, -1 I
-    input_group: np.ndarray       # (n_input,) 0..6: which reading drives the neuron
+    input_group: np.ndarray       # (n_input,) index into input_groups: which reading drives it
     sign_hidden: np.ndarray       # (n_hidden,)
     hidden_motor: np.ndarray      # (n_hidden,) 0 left, 1 right
     bound_ih_mv: np.ndarray       # (n_input, n_hidden) upper bound of |w|
@@ -84,7 +84,7 @@ def build_layout(network_cfg):
 
 
 MIRROR_GROUPS = {'us_right': 'us_left', 'us_right_diag': 'us_left_diag',
-                 'target_right': 'target_left'}
+                 'us_front_right': 'us_front_left', 'target_right': 'target_left'}
 MIRROR_GROUPS.update({left: right for right, left in MIRROR_GROUPS.items()})
 
 

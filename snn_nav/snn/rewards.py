@@ -7,7 +7,7 @@ the one call the experiment and the reward node make.
 """
 import numpy as np
 
-from snn_nav.snn.encoding import ultrasonic_intervals
+from snn_nav.snn.encoding import LEFT_BEAMS, RIGHT_BEAMS, interval_side, ultrasonic_intervals
 
 MOTORS = ('left', 'right')
 # Per motor: the synapse groups on its paths, with the sign of each one's effect on it.
@@ -24,8 +24,6 @@ PATH_SIGNS = {
 GROUP_KINDS = tuple(PATH_SIGNS)
 GROUP_NAMES = tuple(f'{motor}/{kind}' for motor in MOTORS for kind in GROUP_KINDS)
 OUTCOMES = ('running', 'collision', 'arrival', 'timeout')
-# Ultrasonic beams, right to left (-90, -45, 0, +45, +90 degrees): which side each is on.
-RIGHT_BEAMS, FRONT_BEAM, LEFT_BEAMS = (0, 1), 2, (3, 4)
 
 
 def group_index(motor, kind):
@@ -57,11 +55,7 @@ def obstacle_side(ranges_px, rule='nearest_reading'):
         if nearest in LEFT_BEAMS:
             return 'left'
         return 'right' if ranges_px[RIGHT_BEAMS[1]] <= ranges_px[LEFT_BEAMS[0]] else 'left'
-    seen = ultrasonic_intervals(ranges_px)
-    right, left = min(seen[b] for b in RIGHT_BEAMS), min(seen[b] for b in LEFT_BEAMS)
-    if right == left:
-        right, left = seen[RIGHT_BEAMS[1]], seen[LEFT_BEAMS[0]]
-    return 'left' if left < right else 'right'
+    return interval_side(ultrasonic_intervals(ranges_px))
 
 
 def motor_rewards(obs, outcome, reward_cfg):

@@ -5,6 +5,8 @@ network:
   ultrasonic_code: proximity       # a clear beam is silent: it carries no learned bias
   target_code: bearing_pair        # the target's side as two groups, not one rate
   initial_weights: mirrored        # the untrained robot turns neither way
+  front_code: sided                # an obstacle ahead as two groups, by the side it is on
+  target_near_obstacle: silent     # no target drive while an obstacle is within d_safe
 reward:
   side_rule: nearest_interval      # the obstacle's side as the network sees it
   target_reward: push_pull         # r3 and -r3, the form of r1 and r2
