@@ -47,6 +47,7 @@ def spawn():
     started = []
 
     def start(argv, **kwargs):
+        kwargs.setdefault('preexec_fn', _sigint_as_from_a_terminal)
         process = subprocess.Popen(argv, **kwargs)
         started.append(process)
         return process
@@ -62,6 +63,13 @@ def spawn():
             process.kill()
             process.wait()
         time.sleep(supervisor.GOODBYE_SETTLE_S)
+
+
+def _sigint_as_from_a_terminal():
+    """In the child: SIGINT at its default, as a shell starts a command. A child inherits
+    an ignored signal, and a test's process (rclpy's handlers among them) may have left
+    SIGINT ignored: a Ctrl-C test would then wait on a process that cannot hear it."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 @pytest.fixture

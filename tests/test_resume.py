@@ -29,12 +29,13 @@ def _kept(folder):
     return sorted(folder.glob('*.json'))
 
 
-def test_a_ctrl_c_keeps_finished_sessions_and_the_rerun_gives_the_same_table(tmp_path, capsys):
+def test_a_ctrl_c_keeps_finished_sessions_and_the_rerun_gives_the_same_table(tmp_path, capsys,
+                                                                             spawn):
     out = tmp_path / 'out'
     argv = [sys.executable, '-m', 'snn_nav.cli'] + QUICK_ARGS + ['--out', str(out)]
     # A terminal's Ctrl-C reaches the whole foreground group: the sweep and its workers.
-    process = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                               text=True, start_new_session=True)
+    process = spawn(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                    start_new_session=True)
     try:
         while len(_kept(out / 'sessions')) < 2 and process.poll() is None:
             time.sleep(0.02)
