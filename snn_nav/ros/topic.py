@@ -16,6 +16,7 @@ off, so the context stays valid until the command's node is destroyed.
 """
 import math
 import os
+import signal
 import sys
 import time
 from collections import deque
@@ -42,6 +43,18 @@ class TopicError(Exception):
     """What makes a command impossible, in one line."""
 
 
+_interrupts = []      # SIGINTs received while a command runs (cli_topic's handler)
+
+
+def spin_once(node):
+    """One spin of POLL_S; a Ctrl-C received meanwhile is raised here, between callbacks,
+    as KeyboardInterrupt. Raised by the signal itself it could land in a finalizer
+    (rclpy's Future.__del__), which prints it and swallows it: the command ran on."""
+    rclpy.spin_once(node, timeout_sec=POLL_S)
+    if _interrupts:
+        raise KeyboardInterrupt
+
+
 def full_topic_name(node, name):
     """`name` expanded (a relative name is under the node's namespace) and validated."""
     try:
@@ -62,7 +75,7 @@ def discover(node, spin_s, state=lambda node: node.get_topic_names_and_types()):
     last, since = state(node), start
     while time.monotonic() - start < DISCOVERY_MAX_S and (
             time.monotonic() - start < spin_s or time.monotonic() - since < QUIET_S):
-        rclpy.spin_once(node, timeout_sec=POLL_S)
+        spin_once(node)
         now = state(node)
         if now != last:
             last, since = now, time.monotonic()
@@ -84,7 +97,7 @@ def wait_for_publisher(node, topic, wait_s):
         if time.monotonic() > deadline:
             raise TopicError(f'topic {topic} has no publisher (waited {wait_s:g} s; is the '
                              'stack up, in this namespace and ROS_DOMAIN_ID?)')
-        rclpy.spin_once(node, timeout_sec=POLL_S)
+        spin_once(node)
 
 
 def published_class(node, topic, wait_s):
@@ -150,7 +163,7 @@ def topic_echo(node, args):
 
     node.create_subscription(kind, topic, on_message, matching_qos(publishers))
     while not (args.once and printed):
-        rclpy.spin_once(node, timeout_sec=POLL_S)
+        spin_once(node)
 
 
 class RateMeter:
@@ -190,7 +203,7 @@ def topic_hz(node, args):
                              qos_profile_sensor_data, raw=True)
     reports, next_report_s = 0, time.monotonic() + REPORT_PERIOD_S
     while args.count is None or reports < args.count:
-        rclpy.spin_once(node, timeout_sec=POLL_S)
+        spin_once(node)
         if time.monotonic() >= next_report_s:
             next_report_s += REPORT_PERIOD_S
             report = meter.report()
@@ -204,6 +217,8 @@ VERBS = {'list': topic_list, 'info': topic_info, 'echo': topic_echo, 'hz': topic
 
 def cli_topic(args):
     """`snn-nav topic VERB ...`: 0 when done, 2 when impossible."""
+    _interrupts.clear()
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: _interrupts.append(signum))
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
@@ -219,4 +234,5 @@ def cli_topic(args):
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+        signal.signal(signal.SIGINT, previous)
     return 0
