@@ -179,6 +179,10 @@ def _add_reproduce(sub):
     add_motion_arguments(rep)
     rep.add_argument('--fresh', action='store_true',
                      help='run every session again, ignoring those kept in OUT/sessions')
+    rep.add_argument('--room-per-seed', action='store_true',
+                     help='a group\'s i-th room is run (in place, or as a --transfer test) '
+                     'by the i-th seed only: doorway:0-19 with --seeds 20 is twenty rooms, '
+                     'an agent each')
     rep.add_argument('--transfer', action='store_true',
                      help='the transfer table instead: agents trained in --train-rooms, '
                           'tested with learning off in --test-rooms (--scenarios unused)')

@@ -126,6 +126,28 @@ def grid(methods, scenarios, seeds, ablation=None, n_learn=None, n_test=None, se
             for scenario in scenarios for seed in seeds]
 
 
+def room_owners(groups, seeds):
+    """--room-per-seed: {room: the one seed that runs it} over the groups' rooms, the
+    i-th seed running the i-th room, so that doorway:0-19 over seeds 0-19 is twenty
+    rooms with an agent each (a room's seed is its generator seed), not 400 sessions.
+    groups: {group label: [room, ...]}; a group of another size than the seeds is a
+    ValueError naming it."""
+    owners = {}
+    for label, rooms in groups.items():
+        if len(rooms) != len(seeds):
+            raise ValueError(f'--room-per-seed: {label} has {len(rooms)} rooms for '
+                             f'{len(seeds)} seeds')
+        owners.update(zip(rooms, seeds))
+    return owners
+
+
+def owned(runs, owners):
+    """The (label, spec) runs whose room their seed runs (room_owners; a room of no
+    group, every seed)."""
+    return [(label, spec) for label, spec in runs
+            if owners.get(spec['scenario'], spec['seed']) == spec['seed']]
+
+
 def summarise(labels, results):
     """One row per (variant, scenario): means and 95% CIs over its seeds."""
     rows = {}
@@ -319,12 +341,13 @@ def _scenario_key(spec):
 
 def reproduce(methods, scenarios, seeds, out_dir, workers=2, scheduler=None, quick=False,
               figures=False, ablation=None, command='snn-nav reproduce', fresh=False,
-              sensor=None):
+              sensor=None, room_per_seed=False):
     """Run the grid, write results.json and table.md to out_dir, return the summary.
 
     A group of rooms or a named set among the scenarios (doorway:0-19, mix) stands for
     its rooms, and is summarised as a group too (summarise_groups: results.json's
-    'groups'). Sessions kept in out_dir/sessions by an earlier call are reused, unless
+    'groups'); with room_per_seed, a group's i-th room is run by the i-th seed only
+    (room_owners). Sessions kept in out_dir/sessions by an earlier call are reused, unless
     `fresh`.
     """
     groups = {room_names.group_label(spec): [_scenario_key(room) for room in
@@ -340,6 +363,8 @@ def reproduce(methods, scenarios, seeds, out_dir, workers=2, scheduler=None, qui
     seeds = list(seeds)[:QUICK['seeds']] if quick else list(seeds)
     runs = grid(methods, [_scenario_key(s) for s in rooms], seeds, ablation,
                 sensor=sensor, **sizes)
+    if room_per_seed:
+        runs = owned(runs, room_owners(groups, seeds))
     specs = [spec for _, spec in runs]
     if figures:
         for spec in specs:
@@ -425,6 +450,7 @@ def command_line(args, own):
     return ' '.join(['snn-nav reproduce', f'--seeds {args.seeds}',
                      f'--first-seed {args.first_seed}', f'--workers {args.workers}', *own,
                      f'--out {args.out}'] + (['--quick'] if args.quick else [])
+                    + (['--room-per-seed'] if args.room_per_seed else [])
                     + sensor_arguments(args))
 
 
@@ -458,4 +484,4 @@ def cli_reproduce(args):
         args.methods, args.scenarios, seeds, args.out, workers=args.workers,
         scheduler=args.scheduler, quick=args.quick, figures=args.figures,
         ablation=args.ablation, command=command, fresh=args.fresh,
-        sensor=world_keys(args)))
+        sensor=world_keys(args), room_per_seed=args.room_per_seed))

@@ -117,7 +117,7 @@ def summarise(training, trained, tests, tested, learn_on=None):
     for (method, train, label), by_seed in cells.items():
         per_seed = [float(np.mean(list(rooms.values()))) for rooms in by_seed.values()]
         mean, ci95 = stats.rate_mean_ci95(per_seed)
-        rooms = list(next(iter(by_seed.values())))
+        rooms = list(dict.fromkeys(room for seed in by_seed.values() for room in seed))
         row = {'method': method, 'trained_on': list(train), 'tested_on': label,
                'rooms': rooms, 'seeds': len(per_seed), 'sr_testing': mean,
                'sr_testing_ci95': list(ci95), 'sr_testing_seeds': stats.spread(per_seed),
@@ -125,7 +125,8 @@ def summarise(training, trained, tests, tested, learn_on=None):
         row['per_seed'] = per_seed
         if len(rooms) > 1:
             row['sr_testing_rooms'] = {str(room): float(np.mean([seed[room] for seed in
-                                                                 by_seed.values()]))
+                                                                 by_seed.values()
+                                                                 if room in seed]))
                                        for room in rooms}
         rows.append(row)
     if learn_on is not None:       # each zero-shot row beside its learn-on row
@@ -201,8 +202,10 @@ def _transfer_cell(row):
 
 def transfer(methods, train_sets, test_rooms, seeds, out_dir, workers=2, scheduler=None,
              quick=False, command='snn-nav reproduce --transfer', fresh=False, sensor=None,
-             learn_on=None):
+             learn_on=None, room_per_seed=False):
     """Train, test, write results.json and table.md to out_dir; return the summary.
+    With room_per_seed, a group column's i-th room tests the i-th seed's agent only
+    (reproduce.room_owners).
 
     Both stages keep each session in out_dir/sessions as it finishes and reuse those
     kept by an earlier call, unless `fresh` (a test session is keyed by its agent's
@@ -219,6 +222,9 @@ def transfer(methods, train_sets, test_rooms, seeds, out_dir, workers=2, schedul
     trained = sweep.run_many(training, workers=workers, scheduler=scheduler, progress=True,
                              store=store, fresh=fresh)
     tests = testing_specs(training, columns, n_test, learn_on)
+    if room_per_seed:
+        tests = reproduce.owned(tests, reproduce.room_owners(
+            {label: rooms for label, rooms in columns if len(rooms) > 1}, seeds))
     tested = sweep.run_many([spec for _, spec in tests], workers=workers,
                             scheduler=scheduler, progress=True, store=store, fresh=fresh)
     wall_s = time.perf_counter() - start
@@ -256,5 +262,6 @@ def cli_transfer(args):
         transfer(args.methods, args.train_rooms, args.test_rooms, seeds, args.out,
                  workers=args.workers, scheduler=args.scheduler, quick=args.quick,
                  command=command, fresh=args.fresh,
-                 sensor=reproduce.world_keys(args), learn_on=args.learn_on)
+                 sensor=reproduce.world_keys(args), learn_on=args.learn_on,
+                 room_per_seed=args.room_per_seed)
     return reproduce.run_table(args, make_table)
