@@ -125,3 +125,24 @@ def test_the_structured_rooms_ablation_steps_each_departure_back_and_all_three()
     assert [cfg.plasticity.normalization for cfg in steps] == ['incoming_sum'] * 2 + ['none'] * 2
     assert s4r.reward.side_rule == 'nearest_reading' == steps[1].reward.side_rule
     assert steps[0].reward.side_rule == steps[-1].reward.side_rule == 'nearest_interval'
+
+
+def test_room_per_seed_gives_each_seed_its_own_room_of_a_group(tmp_path, capsys):
+    out = tmp_path / 'paired'
+    assert main(['reproduce', '--quick', '--seeds', '2', '--first-seed', '1000',
+                 '--methods', 'S4', '--scenarios', 'doorway:3-4', '2', '--room-per-seed',
+                 '--out', str(out)]) == 0
+    document = json.loads((out / 'results.json').read_text())
+    # the group's rooms one seed each, in order; a room of no group every seed
+    assert sorted((str(run['scenario']), run['seed']) for run in document['runs']) == [
+        ('2', 1000), ('2', 1001), ('doorway3', 1000), ('doorway4', 1001)]
+    (group,) = document['groups']
+    assert group['seeds'] == 2 and group['rooms'] == ['doorway3', 'doorway4']
+    assert '--room-per-seed' in (out / 'table.md').read_text()
+    # a group that does not match the seeds is one line, before any run
+    capsys.readouterr()
+    assert main(['reproduce', '--quick', '--seeds', '2', '--methods', 'S4', '--scenarios',
+                 'doorway:0-2', '--room-per-seed', '--out', str(tmp_path / 'bad')]) == 2
+    assert capsys.readouterr().err == ('snn-nav reproduce: --room-per-seed: doorway 0-2 has '
+                                       '3 rooms for 2 seeds\n')
+    assert not (tmp_path / 'bad').exists()

@@ -7,7 +7,7 @@ import pytest
 
 from scenario_files import scenario_data, write_scenario
 from snn_nav.cli import main
-from snn_nav.experiments import transfer
+from snn_nav.experiments import reproduce, transfer
 from snn_nav.experiments.session import Session, room_plan, run_session
 from sim_node.scenario import load_scenario
 
@@ -237,3 +237,18 @@ def test_learning_on_is_a_column_beside_its_test_that_counts_the_seeds_it_lowere
     assert learned_on['tested_on'] == 'scenario 4, +20 learning'
     assert learned_on['seeds_lower_after_learning'] == 2          # seeds 1 and 2
     assert '2 seeds lower' in transfer.table_markdown([zero_shot, learned_on], 'cmd', 1.0)
+
+
+def test_room_per_seed_tests_each_agent_in_its_own_room_of_a_group_column():
+    training = [{'method': 'S4x', 'scenario': ['1'], 'seed': seed, 'out_dir': f'a{seed}'}
+                for seed in (0, 1)]
+    columns = [('doorway 0-1', ['doorway0', 'doorway1']), ('scenario 4', ['4'])]
+    tests = reproduce.owned(transfer.testing_specs(training, columns), reproduce.room_owners(
+        {label: rooms for label, rooms in columns if len(rooms) > 1}, [0, 1]))
+    assert [(label, spec['scenario'], spec['seed']) for label, spec in tests] == [
+        ('doorway 0-1', 'doorway0', 0), ('scenario 4', '4', 0),
+        ('doorway 0-1', 'doorway1', 1), ('scenario 4', '4', 1)]
+    tested = [{'sr_testing': value} for value in (0.25, 1.0, 0.75, 0.5)]
+    door, four = transfer.summarise(training, [{'sr_learning': 0.5}] * 2, tests, tested)
+    assert door['per_seed'] == [0.25, 0.75] and four['per_seed'] == [1.0, 0.5]
+    assert door['sr_testing_rooms'] == {'doorway0': 0.25, 'doorway1': 0.75}

@@ -357,14 +357,14 @@ def reproduce(methods, scenarios, seeds, out_dir, workers=2, scheduler=None, qui
                                for room in room_names.expand(spec)))
     for scenario in rooms:              # a bad name fails here, before any run starts
         load_scenario(scenario)
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     sizes = {'n_learn': QUICK['n_learn'], 'n_test': QUICK['n_test']} if quick else {}
     seeds = list(seeds)[:QUICK['seeds']] if quick else list(seeds)
     runs = grid(methods, [_scenario_key(s) for s in rooms], seeds, ablation,
                 sensor=sensor, **sizes)
     if room_per_seed:
         runs = owned(runs, room_owners(groups, seeds))
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
     specs = [spec for _, spec in runs]
     if figures:
         for spec in specs:
