@@ -34,7 +34,7 @@ EXTENSIONS = {'network.ultrasonic_code': ('clearance', 'proximity'),
 # S4r's departures for rooms with structure, on top of those (paper, S3x and S4x, S4r): three
 # move a goal-seeking field on, one is new.
 STRUCTURED = {'network.ultrasonic_code': ('clearance', 'proximity', 'graded'),
-              'network.target_near_obstacle': ('fire', 'silent', 'fade'),
+              'network.target_near_obstacle': ('fire', 'silent', 'fade_beyond_target'),
               'reward.side_rule': ('nearest_reading', 'nearest_interval', 'nearest_reading'),
               'plasticity.normalization': ('none', 'none', 'incoming_sum')}
 PATHS = {**EXTENSIONS, **STRUCTURED}

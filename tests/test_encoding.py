@@ -119,3 +119,22 @@ def test_the_target_side_fades_with_the_nearest_reading(nearest_px, share):
                                                                    target_near_obstacle='fire'))
     assert rates[:-2].tolist() == free[:-2].tolist() and free[-1] == pytest.approx(50.0)
     assert rates[-2:] == pytest.approx(free[-2:] * share)
+
+
+@pytest.mark.parametrize('nearest_px, target_px, share', [
+    (60, 450, 0.6), (60, 80, 0.75), (60, 60, 1.0), (80, 40, 1.0), (20, 40, 0.5), (0, 40, 0.0)])
+def test_beyond_the_target_an_obstacle_does_not_fade_it(nearest_px, target_px, share):
+    # the fade's 100 px edge comes down to the target's distance: a wall behind a target
+    # in a corner leaves its pull whole, one between them still weakens it
+    beyond = NetworkConfig(ultrasonic_code='graded', target_code='bearing_pair',
+                           target_near_obstacle='fade_beyond_target')
+    ranges_px = [300, 300, 300, nearest_px, 300]
+    rates = group_frequencies_hz(obs(ranges_px, target_px, 45.0), beyond)
+    free = group_frequencies_hz(obs(ranges_px, target_px, 45.0),
+                                replace(beyond, target_near_obstacle='fire'))
+    faded = group_frequencies_hz(obs(ranges_px, target_px, 45.0),
+                                 replace(beyond, target_near_obstacle='fade'))
+    assert rates[:-2].tolist() == free[:-2].tolist() and free[-1] == pytest.approx(50.0)
+    assert rates[-2:] == pytest.approx(free[-2:] * share)
+    if target_px >= 100:                    # the target beyond the edge: fade's own share
+        assert rates.tolist() == faded.tolist()

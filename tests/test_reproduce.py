@@ -119,10 +119,10 @@ def test_the_structured_rooms_ablation_steps_each_departure_back_and_all_three()
     s4r = method_config('S4r')
     steps = [method_config(method, overrides) for _, method, overrides in variants[1:]]
     assert [cfg.network.ultrasonic_code for cfg in steps] == ['proximity', 'graded', 'graded',
-                                                              'proximity']
-    assert [cfg.network.target_near_obstacle for cfg in steps] == ['fade', 'silent', 'fade',
-                                                                   'silent']
-    assert [cfg.plasticity.normalization for cfg in steps] == ['incoming_sum'] * 2 + ['none'] * 2
+                                                              'graded', 'proximity']
+    assert [cfg.network.target_near_obstacle for cfg in steps] == [
+        'fade_beyond_target', 'fade', 'silent', 'fade_beyond_target', 'silent']
+    assert [cfg.plasticity.normalization for cfg in steps] == ['incoming_sum'] * 3 + ['none'] * 2
     assert s4r.reward.side_rule == 'nearest_reading' == steps[1].reward.side_rule
     assert steps[0].reward.side_rule == steps[-1].reward.side_rule == 'nearest_interval'
 

@@ -78,10 +78,11 @@ def goal_seeking_ablation(method='S4x', base='S4', layers=('goal_seeking',)):
 
 def structured_rooms_ablation(method='S4r'):
     """`method`; with each of its departures for rooms with structure (model.md sections
-    10.1 and 10.3) back to the step before it (graded -> proximity with the interval side
-    rule it came with, fade -> silent, incoming_sum -> none); with all three back (S4x's
-    config under `method`'s name)."""
+    10.1 and 10.3) back to the steps before it (graded -> proximity with the interval side
+    rule it came with, fade_beyond_target -> fade -> silent, incoming_sum -> none); with
+    all of them back (S4x's config under `method`'s name)."""
     steps_back = [('network.ultrasonic_code', 'proximity', {'reward.side_rule': 'nearest_interval'}),
+                  ('network.target_near_obstacle', 'fade', {}),
                   ('network.target_near_obstacle', 'silent', {}),
                   ('plasticity.normalization', 'none', {})]
     variants = [(f'{method} with {field} {value}', method, {field: value, **with_it})

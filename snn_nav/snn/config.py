@@ -83,7 +83,10 @@ class NetworkConfig:
     # reflex that undoes it; 'fade': their rates scaled by the nearest reading over
     # that interval's edge (100 px), at most 1, so that the target's pull weakens as an
     # obstacle nears instead of vanishing wherever anything is within 100 px, as it
-    # always is among pillars (model.md section 10.1).
+    # always is among pillars; 'fade_beyond_target': fade's scale over the lesser of
+    # 100 px and the target's distance, so that an obstacle farther than the target
+    # (the wall behind a target in a corner) does not weaken its pull (model.md
+    # section 10.1).
     target_near_obstacle: str = 'fire'
     # 'independent': every initial weight drawn on its own (Table I); 'mirrored': the
     # right half's weights those of the left half from the mirrored inputs, so the
@@ -96,7 +99,8 @@ class NetworkConfig:
                         'ultrasonic_code': ('clearance', 'proximity', 'graded'),
                         'target_code': ('region_rate', 'bearing_pair'),
                         'front_code': ('one_group', 'sided'),
-                        'target_near_obstacle': ('fire', 'silent', 'fade'),
+                        'target_near_obstacle': ('fire', 'silent', 'fade',
+                                                 'fade_beyond_target'),
                         'initial_weights': ('independent', 'mirrored'),
                         'reduced_bound_synapses': ('onto_hidden_I', 'onto_hidden_E', 'none')})
         _positive(self, ('n_input_e_per_group', 'n_input_i_per_group', 'w_max_mv',

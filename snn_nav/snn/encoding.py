@@ -103,7 +103,8 @@ def group_frequencies_hz(observation: Observation, network_cfg):
     else:
         side_hz = list(bearing_pair_hz(observation.target_bearing_rad, region_hz[-1]))
     rates.extend(np.asarray(side_hz) * target_share(observation.ranges_px, index[:5],
-                                                    network_cfg.target_near_obstacle))
+                                                    network_cfg.target_near_obstacle,
+                                                    observation.target_distance_px))
     return np.asarray(rates, dtype=np.float64)
 
 
@@ -123,16 +124,20 @@ def seen_side(ranges_px, seen, network_cfg):
     return interval_side(seen)
 
 
-def target_share(ranges_px, seen, near_obstacle):
+def target_share(ranges_px, seen, near_obstacle, target_distance_px):
     """The share of their rate at which the target's side groups fire
     (NetworkConfig.target_near_obstacle): 1 ('fire'); 0 while a beam is in its nearest
     interval, else 1 ('silent'); the nearest reading over that interval's edge, at most
-    1 ('fade')."""
+    1 ('fade'); over the lesser of that edge and the target's distance
+    ('fade_beyond_target')."""
     if near_obstacle == 'fire':
         return 1.0
     if near_obstacle == 'silent':
         return 0.0 if min(seen) == 0 else 1.0
-    return min(1.0, float(np.min(ranges_px)) / ULTRASONIC_EDGES_PX[0])
+    edge_px = ULTRASONIC_EDGES_PX[0]
+    if near_obstacle == 'fade_beyond_target':
+        edge_px = min(edge_px, max(float(target_distance_px), 1.0))
+    return min(1.0, float(np.min(ranges_px)) / edge_px)
 
 
 def bearing_pair_hz(bearing_rad, top_hz):

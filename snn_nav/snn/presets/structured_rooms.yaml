@@ -3,7 +3,8 @@
 # and in model.md, its ablation `snn-nav reproduce --ablation structured_rooms`.
 network:
   ultrasonic_code: graded          # a near beam fires by how near, not by its interval
-  target_near_obstacle: fade       # the target's drive weakens as an obstacle nears
+  # the target's drive weakens as an obstacle nearer than the target nears
+  target_near_obstacle: fade_beyond_target
 reward:
   side_rule: nearest_reading       # the paper's rule: the network sees the readings now
 plasticity:
