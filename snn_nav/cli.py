@@ -172,8 +172,8 @@ def _add_reproduce(sub):
     rep.add_argument('--ablation', choices=('routing', 'k', 'goal_seeking', 'structured_rooms'),
                      help='run an ablation instead (goal_seeking: S4, S4 with each '
                           'departure of S4x alone, S4x with each undone, S4x; '
-                          'structured_rooms: S4x with each of its departures for rooms with '
-                          'structure back to the step before, and all three)')
+                          'structured_rooms: S4r with each of its departures for rooms with '
+                          'structure back to the steps before, and all of them)')
     rep.add_argument('--scheduler', help='Dask scheduler address (default: local process pool)')
     add_sensor_arguments(rep)
     add_motion_arguments(rep)

@@ -222,9 +222,10 @@ def transfer(methods, train_sets, test_rooms, seeds, out_dir, workers=2, schedul
     trained = sweep.run_many(training, workers=workers, scheduler=scheduler, progress=True,
                              store=store, fresh=fresh)
     tests = testing_specs(training, columns, n_test, learn_on)
-    if room_per_seed:
+    if room_per_seed:               # the groups as reproduce takes them (names.is_group)
         tests = reproduce.owned(tests, reproduce.room_owners(
-            {label: rooms for label, rooms in columns if len(rooms) > 1}, seeds))
+            {label: rooms for spec, (label, rooms) in zip(test_rooms, columns)
+             if names.is_group(spec)}, seeds))
     tested = sweep.run_many([spec for _, spec in tests], workers=workers,
                             scheduler=scheduler, progress=True, store=store, fresh=fresh)
     wall_s = time.perf_counter() - start

@@ -86,23 +86,24 @@ def group_frequencies_hz(observation: Observation, network_cfg):
     and codes."""
     ultrasonic_hz, distance_hz, region_hz = FREQUENCY_TABLES_HZ[network_cfg.frequency_table]
     index = intervals(observation)
+    ranges_px = observation.ranges_px        # converted once: graded, the side and the share
     if network_cfg.ultrasonic_code == 'graded':
-        rates = list(graded_hz(observation.ranges_px, ultrasonic_hz[-1]))
+        rates = list(graded_hz(ranges_px, ultrasonic_hz[-1]))
     else:
         if network_cfg.ultrasonic_code == 'proximity':
             ultrasonic_hz = ultrasonic_hz[::-1]
         rates = [ultrasonic_hz[i] for i in index[:5]]
     if network_cfg.front_code == 'sided':
         front = rates[FRONT_BEAM]
-        pair = (front, 0.0) if seen_side(observation.ranges_px, index[:5], network_cfg) == \
-            'right' else (0.0, front)
+        pair = (front, 0.0) if seen_side(ranges_px, index[:5], network_cfg) == 'right' \
+            else (0.0, front)
         rates[FRONT_BEAM:FRONT_BEAM + 1] = pair
     rates.append(distance_hz[index[5]])
     if network_cfg.target_code == 'region_rate':
         side_hz = [region_hz[index[6]]]
     else:
         side_hz = list(bearing_pair_hz(observation.target_bearing_rad, region_hz[-1]))
-    rates.extend(np.asarray(side_hz) * target_share(observation.ranges_px, index[:5],
+    rates.extend(np.asarray(side_hz) * target_share(ranges_px, index[:5],
                                                     network_cfg.target_near_obstacle,
                                                     observation.target_distance_px))
     return np.asarray(rates, dtype=np.float64)
