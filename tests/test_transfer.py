@@ -242,9 +242,11 @@ def test_learning_on_is_a_column_beside_its_test_that_counts_the_seeds_it_lowere
 def test_room_per_seed_tests_each_agent_in_its_own_room_of_a_group_column():
     training = [{'method': 'S4x', 'scenario': ['1'], 'seed': seed, 'out_dir': f'a{seed}'}
                 for seed in (0, 1)]
-    columns = [('doorway 0-1', ['doorway0', 'doorway1']), ('scenario 4', ['4'])]
+    specs = ['doorway:0-1', '4']
+    columns = transfer.test_columns(specs)
+    assert columns == [('doorway 0-1', ['doorway0', 'doorway1']), ('scenario 4', ['4'])]
     tests = reproduce.owned(transfer.testing_specs(training, columns), reproduce.room_owners(
-        {label: rooms for label, rooms in columns if len(rooms) > 1}, [0, 1]))
+        transfer.group_columns(specs, columns), [0, 1]))
     assert [(label, spec['scenario'], spec['seed']) for label, spec in tests] == [
         ('doorway 0-1', 'doorway0', 0), ('scenario 4', '4', 0),
         ('doorway 0-1', 'doorway1', 1), ('scenario 4', '4', 1)]

@@ -62,6 +62,13 @@ def test_columns(specs):
     return columns
 
 
+def group_columns(specs, columns):
+    """{label: rooms} of the test_columns(specs) that are groups or named sets, as
+    reproduce takes them (names.is_group): those --room-per-seed shares out by seed."""
+    return {label: rooms for spec, (label, rooms) in zip(specs, columns)
+            if names.is_group(spec)}
+
+
 def training_specs(methods, train_sets, seeds, folder, n_learn=None, sensor=None):
     """One learning-only session per (method, train set, seed), its agent into folder;
     sensor: reproduce.world_keys()'s keys, in every spec."""
@@ -222,10 +229,9 @@ def transfer(methods, train_sets, test_rooms, seeds, out_dir, workers=2, schedul
     trained = sweep.run_many(training, workers=workers, scheduler=scheduler, progress=True,
                              store=store, fresh=fresh)
     tests = testing_specs(training, columns, n_test, learn_on)
-    if room_per_seed:               # the groups as reproduce takes them (names.is_group)
+    if room_per_seed:
         tests = reproduce.owned(tests, reproduce.room_owners(
-            {label: rooms for spec, (label, rooms) in zip(test_rooms, columns)
-             if names.is_group(spec)}, seeds))
+            group_columns(test_rooms, columns), seeds))
     tested = sweep.run_many([spec for _, spec in tests], workers=workers,
                             scheduler=scheduler, progress=True, store=store, fresh=fresh)
     wall_s = time.perf_counter() - start
